@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.20)
+project(retarget VERSION 0.1.0 DESCRIPTION "Whole-body human-to-humanoid motion retargeting"
+        LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RETARGET_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(RETARGET_BUILD_BENCHMARKS "Build retarget_benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(RETARGET_BUILD_EXAMPLES "Build the examples and tools" ${PROJECT_IS_TOP_LEVEL})
+
+include(GNUInstallDirs)
+set(RETARGET_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Third-party robots and motions used by tests and benchmarks when present")
+
+# --- retarget::retarget: the header-only core, Eigen alone.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+add_library(retarget INTERFACE)
+add_library(retarget::retarget ALIAS retarget)
+target_include_directories(retarget INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(retarget INTERFACE cxx_std_20)
+target_link_libraries(retarget INTERFACE Eigen3::Eigen)
+
+# --- retarget::urdf: the URDF loader, which adds urdfdom.
+find_package(urdfdom REQUIRED)
+find_package(tinyxml2 REQUIRED)
+add_library(retarget_urdf INTERFACE)
+add_library(retarget::urdf ALIAS retarget_urdf)
+set_target_properties(retarget_urdf PROPERTIES EXPORT_NAME urdf)
+target_link_libraries(retarget_urdf INTERFACE retarget urdfdom::urdfdom_model tinyxml2::tinyxml2)
+
+# Warnings for everything this project compiles (not propagated to consumers).
+add_library(retarget_warnings INTERFACE)
+target_compile_options(retarget_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+if(RETARGET_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(RETARGET_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RETARGET_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+# --- Install: headers, targets, retargetConfig.cmake for find_package(retarget CONFIG).
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/retarget DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS retarget retarget_urdf EXPORT retargetTargets)
+install(EXPORT retargetTargets NAMESPACE retarget:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/retarget)
+configure_package_config_file(cmake/retargetConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/retargetConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/retarget)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/retargetConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/retargetConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/retargetConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/retarget)
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget/models)

@@ -1,0 +1,128 @@
+#pragma once
+// Robots and the links a whole-body retargeting maps on each (from ../shared/data/PROVENANCE.md
+// §1.2), plus per-call timing that reports median, p99 and max, not only the mean.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "retarget/lie/random.hpp"
+#include "retarget/model/model.hpp"
+
+namespace retarget::bench {
+
+struct Robot {
+  std::string name;
+  std::filesystem::path urdf;
+  Base base;
+  std::vector<std::string> mappedLinks;
+};
+
+inline const std::vector<std::string> kMvnSegments = {"Pelvis",
+                                                      "L5",
+                                                      "L3",
+                                                      "T12",
+                                                      "T8",
+                                                      "Neck",
+                                                      "Head",
+                                                      "RightShoulder",
+                                                      "RightUpperArm",
+                                                      "RightForeArm",
+                                                      "RightHand",
+                                                      "LeftShoulder",
+                                                      "LeftUpperArm",
+                                                      "LeftForeArm",
+                                                      "LeftHand",
+                                                      "RightUpperLeg",
+                                                      "RightLowerLeg",
+                                                      "RightFoot",
+                                                      "RightToe",
+                                                      "LeftUpperLeg",
+                                                      "LeftLowerLeg",
+                                                      "LeftFoot",
+                                                      "LeftToe"};
+
+/// Shipped robots always; shared ones when ../shared/data is present.
+inline std::vector<Robot> robots() {
+  const std::filesystem::path src = RETARGET_SOURCE_DIR, shared = RETARGET_SHARED_DATA;
+  const std::vector<std::string> icubStyle = {
+      "root_link",   "chest",       "head",        "l_upper_arm", "r_upper_arm",
+      "l_forearm",   "r_forearm",   "l_hand",      "r_hand",      "l_upper_leg",
+      "r_upper_leg", "l_lower_leg", "r_lower_leg", "l_foot",      "r_foot"};
+  std::vector<Robot> out = {
+      {"humanoid", src / "models/retarget_humanoid.urdf", Base::Floating, icubStyle},
+      {"human", src / "models/retarget_human.urdf", Base::Floating, kMvnSegments}};
+  if (!std::filesystem::is_directory(shared / "robots")) return out;
+  const auto r = shared / "robots";
+  out.push_back({"icub", r / "icub/iCubGazeboV2_5.urdf", Base::Floating, icubStyle});
+  out.push_back({"nao",
+                 r / "nao/nao_V50.urdf",
+                 Base::Floating,
+                 {"torso", "Head", "LBicep", "RBicep", "LForeArm", "RForeArm", "l_wrist", "r_wrist",
+                  "LThigh", "RThigh", "LTibia", "RTibia", "l_ankle", "r_ankle"}});
+  out.push_back(
+      {"atlas",
+       r / "atlas/atlas_convex_hull.urdf",
+       Base::Floating,
+       {"pelvis", "utorso", "head", "l_clav", "r_clav", "l_uarm", "r_uarm", "l_larm", "r_larm",
+        "l_hand", "r_hand", "l_uleg", "r_uleg", "l_lleg", "r_lleg", "l_foot", "r_foot"}});
+  out.push_back({"baxter",
+                 r / "baxter/baxter.urdf",
+                 Base::Fixed,
+                 {"head", "left_upper_shoulder", "right_upper_shoulder", "left_upper_elbow",
+                  "right_upper_elbow", "left_lower_forearm", "right_lower_forearm", "left_hand",
+                  "right_hand"}});
+  out.push_back({"human66", r / "human/humanSubject01_66dof.urdf", Base::Floating, kMvnSegments});
+  return out;
+}
+
+/// A seeded random walk of joint configurations within the limits (unbounded joints kept in
+/// ±3 rad), precomputed so that drawing it costs nothing inside the timed region.
+inline std::vector<Eigen::VectorXd> randomWalk(const Model& model, std::size_t length,
+                                               double step = 0.02, std::uint64_t seed = 1) {
+  std::mt19937_64 rng(seed);
+  std::vector<Eigen::VectorXd> walk;
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(model.variableCount());
+  for (std::size_t t = 0; t < length; ++t) {
+    for (int i = 0; i < s.size(); ++i) {
+      const JointLimits& l = model.variable(i).limits;
+      s[i] = std::clamp(s[i] + uniformIn(rng, -step, step), std::max(-3.0, l.lower),
+                        std::min(3.0, l.upper));
+    }
+    walk.push_back(s);
+  }
+  return walk;
+}
+
+/// Times each call of `body` and reports median, p99 and max (ns) and the median's share of the
+/// 5 ms budget of a 200 Hz loop.
+template <class Body>
+void timePerCall(benchmark::State& state, Body&& body) {
+  std::vector<double> samples;
+  samples.reserve(1 << 20);
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    body();
+    const auto stop = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(stop - start).count();
+    state.SetIterationTime(seconds);
+    if (samples.size() < samples.capacity()) samples.push_back(seconds * 1e9);
+  }
+  if (samples.empty()) return;
+  std::sort(samples.begin(), samples.end());
+  const auto at = [&](double q) {
+    return samples[static_cast<std::size_t>(q * double(samples.size() - 1))];
+  };
+  state.counters["p50_ns"] = at(0.5);
+  state.counters["p99_ns"] = at(0.99);
+  state.counters["max_ns"] = samples.back();
+  state.counters["budget_5ms"] = at(0.5) / 5e6;
+}
+
+}  // namespace retarget::bench

@@ -1,0 +1,6 @@
+add_executable(retarget_demo demo.cpp)
+target_link_libraries(retarget_demo PRIVATE retarget::urdf retarget_warnings)
+target_compile_definitions(retarget_demo PRIVATE RETARGET_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+
+add_executable(retarget_generate_models generate_models.cpp)
+target_link_libraries(retarget_generate_models PRIVATE retarget::retarget retarget_warnings)

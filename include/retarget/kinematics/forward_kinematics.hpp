@@ -1,0 +1,65 @@
+#pragma once
+// Forward kinematics over the merged tree: one pass root to leaves, one rotation per moving
+// joint. Frames (URDF links) are placed on demand from their body.
+
+#include <Eigen/Core>
+#include <cmath>
+
+#include "retarget/model/data.hpp"
+
+namespace retarget {
+
+/// Position of the joint that moves `body`, from the independent coordinates s (mimic joints
+/// included).
+inline double jointPosition(const Body& body, const Eigen::Ref<const Eigen::VectorXd>& s) {
+  return body.multiplier * s[body.variable] + body.offset;
+}
+
+/// World poses of all bodies and world joint axes. `world_M_base` is the base pose (for a fixed
+/// base, where the robot is mounted; usually identity). `s` has model.variableCount() entries.
+inline void forwardKinematics(const Model& model, Data& data, const Pose& world_M_base,
+                              const Eigen::Ref<const Eigen::VectorXd>& s) {
+  data.oMb[0] = world_M_base;
+  const int n = model.bodyCount();
+  for (int b = 1; b < n; ++b) {
+    const Body& body = model.body(b);
+    const Pose& parent = data.oMb[body.parent];
+    Pose& oMb = data.oMb[b];
+    // Joint frame at zero position.
+    oMb.p = parent.p + parent.R * body.parent_M_joint.p;
+    if (body.originTranslationOnly)
+      oMb.R = parent.R;
+    else
+      oMb.R = parent.R * body.parent_M_joint.R;
+    data.axis[b] = oMb.R * body.axis;
+    const double q = jointPosition(body, s);
+    if (body.type == JointType::Prismatic) {
+      oMb.p += data.axis[b] * q;
+    } else if (body.axisIndex >= 0) {
+      // R · R_k(σq) mixes only the two columns orthogonal to e_k.
+      const double angle = body.axisSign * q, c = std::cos(angle), sn = std::sin(angle);
+      const int i = (body.axisIndex + 1) % 3, j = (body.axisIndex + 2) % 3;
+      const Vector3 ci = oMb.R.col(i), cj = oMb.R.col(j);
+      oMb.R.col(i) = c * ci + sn * cj;
+      oMb.R.col(j) = c * cj - sn * ci;
+    } else {
+      oMb.R = oMb.R * axisAngle(body.axis, q);
+    }
+  }
+}
+
+/// World pose of one frame, from the body poses of the last forwardKinematics; also stored in
+/// data.oMf.
+inline const Pose& updateFramePlacement(const Model& model, Data& data, int frame) {
+  const Frame& f = model.frame(frame);
+  Pose& oMf = data.oMf[frame];
+  oMf = data.oMb[f.body] * f.body_M_frame;
+  return oMf;
+}
+
+/// World poses of all frames.
+inline void updateFramePlacements(const Model& model, Data& data) {
+  for (int f = 0; f < model.frameCount(); ++f) updateFramePlacement(model, data, f);
+}
+
+}  // namespace retarget

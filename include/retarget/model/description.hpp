@@ -1,0 +1,78 @@
+#pragma once
+// A robot as the URDF describes it: named links with inertials, joints between them. This is
+// the plain-data input of buildModel (model.hpp); the URDF loader fills it from a file and the
+// model generators fill it in code, so the model builder never depends on a parser.
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "retarget/model/pose.hpp"
+
+namespace retarget {
+
+enum class JointType { Revolute, Continuous, Prismatic, Fixed };
+
+inline const char* toString(JointType type) {
+  switch (type) {
+    case JointType::Revolute:
+      return "revolute";
+    case JointType::Continuous:
+      return "continuous";
+    case JointType::Prismatic:
+      return "prismatic";
+    case JointType::Fixed:
+      return "fixed";
+  }
+  return "unknown";
+}
+
+inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+/// Joint limits in SI units (rad or m; rad/s or m/s; N·m or N). An absent limit is infinite.
+struct JointLimits {
+  double lower = -kInfinity;
+  double upper = kInfinity;
+  double velocity = kInfinity;
+  double effort = kInfinity;
+};
+
+/// Mass properties of one link: mass, centre of mass in the link frame, rotational inertia about
+/// the centre of mass expressed in the link frame.
+struct Inertial {
+  double mass = 0.0;
+  Vector3 com = Vector3::Zero();
+  Matrix3 inertia = Matrix3::Zero();
+};
+
+struct LinkDescription {
+  std::string name;
+  Inertial inertial;  // mass 0 for a massless frame (a sole, a sensor)
+};
+
+/// A mimic joint's position is multiplier · position(joint) + offset.
+struct MimicDescription {
+  std::string joint;  // empty: not a mimic joint
+  double multiplier = 1.0;
+  double offset = 0.0;
+};
+
+struct JointDescription {
+  std::string name;
+  JointType type = JointType::Fixed;
+  std::string parent;               // parent link name
+  std::string child;                // child link name
+  Pose origin;                      // parent link frame → joint frame at zero position
+  Vector3 axis = Vector3::UnitX();  // in the joint frame; normalised by buildModel
+  JointLimits limits;
+  MimicDescription mimic;
+};
+
+struct ModelDescription {
+  std::string name;
+  std::vector<LinkDescription> links;
+  std::vector<JointDescription> joints;
+  std::string source = "<memory>";  // file the description came from, for error messages
+};
+
+}  // namespace retarget

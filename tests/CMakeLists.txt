@@ -1,0 +1,46 @@
+find_package(Catch2 2 REQUIRED)
+find_package(rapidcheck REQUIRED)
+# KDL and kdl_parser (Debian liborocos-kdl-dev, libkdl-parser-dev): the independent kinematics
+# the tests compare against. Their CMake files pull in ROS packaging, so link them directly.
+find_library(OROCOS_KDL_LIBRARY orocos-kdl REQUIRED)
+find_library(KDL_PARSER_LIBRARY kdl_parser REQUIRED)
+find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp REQUIRED)
+
+add_executable(retarget_tests
+  main.cpp
+  test_so3.cpp
+  test_model.cpp
+  test_kinematics.cpp
+  test_generators.cpp)
+target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget_warnings Catch2::Catch2
+  rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})
+target_include_directories(retarget_tests PRIVATE ${KDL_PARSER_INCLUDE_DIR})
+target_compile_definitions(retarget_tests PRIVATE
+  RETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RETARGET_SHARED_DATA="${RETARGET_SHARED_DATA}")
+
+include(Catch)
+catch_discover_tests(retarget_tests)
+
+# Every public header compiles on its own (one translation unit each, built with `all`).
+file(GLOB_RECURSE public_headers RELATIVE ${PROJECT_SOURCE_DIR}/include
+  CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/retarget/*.hpp)
+set(header_units "")
+foreach(header IN LISTS public_headers)
+  string(REPLACE "/" "__" unit ${header})
+  set(HEADER ${header})
+  configure_file(header_compiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/headers/${unit}.cpp @ONLY)
+  list(APPEND header_units ${CMAKE_CURRENT_BINARY_DIR}/headers/${unit}.cpp)
+endforeach()
+add_library(retarget_header_check OBJECT ${header_units})
+target_link_libraries(retarget_header_check PRIVATE retarget::urdf retarget_warnings)
+
+# find_package(retarget) from an install: install into a scratch prefix, then configure, build
+# and run a consumer project against it.
+add_test(NAME install.consumer_builds_against_installed_package
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+    -DMODEL=${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
