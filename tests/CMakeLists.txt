@@ -11,7 +11,9 @@ add_executable(retarget_tests
   test_so3.cpp
   test_model.cpp
   test_kinematics.cpp
-  test_generators.cpp)
+  test_generators.cpp
+  test_qp.cpp
+  allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})
 target_include_directories(retarget_tests PRIVATE ${KDL_PARSER_INCLUDE_DIR})

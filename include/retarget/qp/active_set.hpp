@@ -1,0 +1,678 @@
+#pragma once
+// ActiveSet: a dual active-set QP solver in the manner of Goldfarb & Idnani (1983), written for
+// the retargeting step's problems (15–75 variables, mostly bounds, a few general rows, nearly
+// the same problem every tick). What it does differently from the textbook method:
+//
+//  - Bounds are native. An active bound fixes its variable: it leaves the free set, whose
+//    Cholesky factor L (H_FF = L Lᵀ) loses a row and column by a rank-one update; a freed
+//    variable is appended to L by one forward substitution. No dense row is ever formed for a
+//    bound, so a bounds-only problem costs one Cholesky of the free part plus O(n²) per change.
+//  - General active rows are kept in range-space form on the free variables: W = L⁻¹ A_EFᵀ
+//    with its thin QR, W = Q R, so multipliers come from R (conditioning not squared).
+//  - Warm start: the previous solution's active set is applied first (fixed variables, active
+//    rows), the equality-constrained problem on it is solved with one Cholesky of H_FF only,
+//    and if its multipliers are dual feasible the dual iterations continue from there —
+//    usually with nothing left to do. Otherwise the negative ones are dropped once, and if that
+//    still fails the solve starts cold from the unconstrained minimum.
+//
+// Each iteration picks the most violated constraint and moves primal and dual variables along
+// the direction that keeps the working set active (GI's step): a full step adds the constraint,
+// a partial step drops the blocking one. Linear dependence (redundant or parallel rows) shows
+// as a zero primal direction and is resolved by dual steps. Iterations are bounded.
+//
+// Infeasible problems (status Infeasible): x is the solution of the bounds-only problem, so it
+// always satisfies the bounds (the joint limits in the retargeter) and the general rows may be
+// violated. Iteration limit: x is clamped into the bounds.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "retarget/qp/backend.hpp"
+
+namespace retarget {
+
+struct ActiveSetOptions {
+  int maxIterations = 0;                // 0: 10 · (n + rows) + 100
+  double feasibilityTolerance = 1e-11;  // constraint violation accepted, × (1 + |rhs|)
+  double dependencyTolerance = 1e-12;   // relative size of a direction treated as zero
+  bool warmStart = true;
+};
+
+class ActiveSet {
+ public:
+  static constexpr bool enforcesInequalities = true;
+
+  using Options = ActiveSetOptions;
+
+  ActiveSet() = default;
+  explicit ActiveSet(int variables, int inequalities = 0, int equalities = 0, Options options = {})
+      : options(options) {
+    reserve(variables, inequalities, equalities);
+  }
+
+  /// Sizes every buffer (allocates); solve() then allocates nothing for problems of this size.
+  /// (A problem of another size makes solve() re-reserve, which allocates.)
+  void reserve(int variables, int inequalities, int equalities) {
+    n_ = variables;
+    m_ = inequalities;
+    p_ = equalities;
+    const int q = p_ + std::min(m_, n_) + 1;
+    L_.setZero(n_, n_);
+    W_.setZero(n_, q);
+    Q_.setZero(n_, q);
+    R_.setZero(q, q);
+    x_.setZero(n_);
+    nu_.setZero(n_);
+    v_.setZero(n_);
+    w_.setZero(n_);
+    z_.setZero(n_);
+    rho_.setZero(n_);
+    tmp_.setZero(std::max(n_, q));
+    u_.setZero(q);
+    dl_.setZero(q);
+    rhsC_.setZero(q);
+    baseC_.setZero(q);
+    dx_.setZero(n_);
+    rhsA_.setZero(n_);
+    baseA_.setZero(n_);
+    r_.setZero(q);
+    lambda_.setZero(q);
+    rowOf_.assign(static_cast<std::size_t>(q), 0);
+    freeIdx_.assign(static_cast<std::size_t>(n_), 0);
+    pos_.assign(static_cast<std::size_t>(n_), -1);
+    state_.assign(static_cast<std::size_t>(n_), BoundState::Free);
+    inE_.assign(static_cast<std::size_t>(m_), 0);
+    invNorm_.setZero(m_);
+    warmState_.assign(static_cast<std::size_t>(n_), BoundState::Free);
+    warmRow_.assign(static_cast<std::size_t>(m_), 0);
+    haveWarm_ = false;
+  }
+
+  /// Forgets the previous active set: the next solve starts cold.
+  void resetWarmStart() { haveWarm_ = false; }
+
+  QpStatus solve(const QpProblem& problem, QpSolution& solution) noexcept {
+    const QpStatus status = solveImpl(problem, solution);
+    solution.status = status;
+    solution.iterations = iterations_;
+    return status;
+  }
+
+  Options options;
+
+ private:
+  // Views of the factors: L (H_FF = L Lᵀ) and R (W = Q R).
+  auto lower() { return L_.topLeftCorner(nF_, nF_).triangularView<Eigen::Lower>(); }
+  auto upperR() { return R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>(); }
+
+  // ---------------------------------------------------------------- set-up and entry
+  QpStatus solveImpl(const QpProblem& p, QpSolution& s) noexcept {
+    iterations_ = 0;
+    // A problem of another size than reserved re-reserves: that allocates, as set-up work does.
+    if (p.variables() != n_ || p.inequalities() != m_ || p.equalities() != p_)
+      reserve(p.variables(), p.inequalities(), p.equalities());
+    if (!inputsFinite(p)) return fail(p, s, QpStatus::NonFiniteInput);
+    for (int i = 0; i < n_; ++i)
+      if (p.lower[i] > p.upper[i]) return fail(p, s, QpStatus::InvalidBounds);
+    for (int j = 0; j < m_; ++j) {
+      const double norm = p.A.row(j).norm();
+      invNorm_[j] = norm > 0.0 ? 1.0 / norm : 0.0;
+    }
+    maxIterations_ = options.maxIterations > 0 ? options.maxIterations : 10 * (n_ + m_ + p_) + 100;
+
+    bool started = false;
+    if (options.warmStart && haveWarm_) {
+      for (int attempt = 0; attempt < 2 && !started; ++attempt) {
+        const StartResult r = start(p, /*warm=*/true, /*ignoreRows=*/false);
+        if (r == StartResult::NotPositiveDefinite) return fail(p, s, QpStatus::NotPositiveDefinite);
+        started = r == StartResult::DualFeasible;
+        if (!started) dropNegativeFromWarm(p);
+      }
+    }
+    if (!started) {
+      const StartResult r = start(p, /*warm=*/false, /*ignoreRows=*/false);
+      if (r == StartResult::NotPositiveDefinite) return fail(p, s, QpStatus::NotPositiveDefinite);
+    }
+    QpStatus status = iterate(p, /*ignoreRows=*/false);
+    if (status == QpStatus::Infeasible) {
+      // Fall back to the bounds alone, which are always consistent here (lower ≤ upper).
+      start(p, /*warm=*/false, /*ignoreRows=*/true);
+      const QpStatus boundsOnly = iterate(p, /*ignoreRows=*/true);
+      if (boundsOnly == QpStatus::NotPositiveDefinite) return fail(p, s, boundsOnly);
+      writeSolution(p, s, /*clamp=*/boundsOnly != QpStatus::Optimal);
+      haveWarm_ = false;
+      return QpStatus::Infeasible;
+    }
+    if (status == QpStatus::NotPositiveDefinite) return fail(p, s, status);
+    writeSolution(p, s, /*clamp=*/status != QpStatus::Optimal);
+    if (status == QpStatus::Optimal) {
+      warmState_ = state_;
+      for (int j = 0; j < m_; ++j) warmRow_[j] = inE_[j];
+      haveWarm_ = true;
+    } else {
+      haveWarm_ = false;
+    }
+    return status;
+  }
+
+  bool inputsFinite(const QpProblem& p) const {
+    return p.H.allFinite() && p.g.allFinite() && !p.lower.hasNaN() && !p.upper.hasNaN() &&
+           (p.lower.array() < std::numeric_limits<double>::infinity()).all() &&
+           (p.upper.array() > -std::numeric_limits<double>::infinity()).all() && p.A.allFinite() &&
+           p.b.allFinite() && p.C.allFinite() && p.d.allFinite();
+  }
+
+  enum class StartResult { DualFeasible, DualInfeasible, NotPositiveDefinite };
+
+  /// Chooses the initial working set (cold: only variables with lower == upper fixed and the
+  /// equality rows; warm: also the previous active bounds and rows), factors H_FF and solves the
+  /// equality-constrained problem on it.
+  StartResult start(const QpProblem& p, bool warm, bool ignoreRows) {
+    nF_ = 0;
+    for (int i = 0; i < n_; ++i) {
+      BoundState st = BoundState::Free;
+      if (p.lower[i] == p.upper[i])
+        st = BoundState::Fixed;
+      else if (warm && warmState_[i] == BoundState::Lower && std::isfinite(p.lower[i]))
+        st = BoundState::Lower;
+      else if (warm && warmState_[i] == BoundState::Upper && std::isfinite(p.upper[i]))
+        st = BoundState::Upper;
+      state_[i] = st;
+      if (st == BoundState::Free) {
+        pos_[i] = nF_;
+        freeIdx_[nF_++] = i;
+      } else {
+        pos_[i] = -1;
+        x_[i] = st == BoundState::Upper ? p.upper[i] : p.lower[i];
+      }
+    }
+    if (!factorFree(p)) return StartResult::NotPositiveDefinite;
+    q_ = 0;
+    std::fill(inE_.begin(), inE_.end(), 0);
+    if (!ignoreRows) {
+      for (int k = 0; k < p_; ++k) tryAppendRow(p, k);
+      if (warm)
+        for (int j = 0; j < m_; ++j)
+          if (warmRow_[j]) tryAppendRow(p, p_ + j);
+    }
+    solveEqualityProblem(p);
+    computeBoundMultipliers(p);
+    if (!warm) return StartResult::DualFeasible;
+    const double tol = -1e-12 * (1.0 + lambdaScale());
+    for (int e = 0; e < q_; ++e)
+      if (rowOf_[e] >= p_ && lambda_[e] < tol) return StartResult::DualInfeasible;
+    for (int i = 0; i < n_; ++i)
+      if ((state_[i] == BoundState::Lower || state_[i] == BoundState::Upper) && nu_[i] < tol)
+        return StartResult::DualInfeasible;
+    for (int e = 0; e < q_; ++e)
+      if (rowOf_[e] >= p_) lambda_[e] = std::max(lambda_[e], 0.0);
+    for (int i = 0; i < n_; ++i)
+      if (state_[i] == BoundState::Lower || state_[i] == BoundState::Upper)
+        nu_[i] = std::max(nu_[i], 0.0);
+    return StartResult::DualFeasible;
+  }
+
+  double lambdaScale() const {
+    double s = 0.0;
+    for (int e = 0; e < q_; ++e) s = std::max(s, std::abs(lambda_[e]));
+    for (int i = 0; i < n_; ++i)
+      if (state_[i] != BoundState::Free) s = std::max(s, std::abs(nu_[i]));
+    return s;
+  }
+
+  /// Removes from the warm-start set the constraints whose multipliers came out negative.
+  void dropNegativeFromWarm(const QpProblem&) {
+    for (int e = 0; e < q_; ++e)
+      if (rowOf_[e] >= p_ && lambda_[e] < 0.0) warmRow_[rowOf_[e] - p_] = 0;
+    for (int i = 0; i < n_; ++i)
+      if ((state_[i] == BoundState::Lower || state_[i] == BoundState::Upper) && nu_[i] < 0.0)
+        warmState_[i] = BoundState::Free;
+  }
+
+  // ---------------------------------------------------------------- the dual iterations
+  QpStatus iterate(const QpProblem& p, bool ignoreRows) {
+    bool refined = false;
+    while (true) {
+      // Most violated constraint, scaled: bounds of free variables, then inactive rows.
+      int candidate = -1;  // variable index, or n_ + row
+      double sigma = 0.0, worst = 0.0;
+      for (int k = 0; k < nF_; ++k) {
+        const int i = freeIdx_[k];
+        const double above = x_[i] - p.upper[i], below = p.lower[i] - x_[i];
+        if (above > options.feasibilityTolerance * (1.0 + std::abs(p.upper[i])) && above > worst) {
+          worst = above;
+          candidate = i;
+          sigma = 1.0;
+        } else if (below > options.feasibilityTolerance * (1.0 + std::abs(p.lower[i])) &&
+                   below > worst) {
+          worst = below;
+          candidate = i;
+          sigma = -1.0;
+        }
+      }
+      if (!ignoreRows)
+        for (int j = 0; j < m_; ++j) {
+          if (inE_[j]) continue;
+          const double violation = p.A.row(j).dot(x_) - p.b[j];
+          const double scaled = violation * invNorm_[j];
+          if (violation > options.feasibilityTolerance * (1.0 + std::abs(p.b[j])) &&
+              scaled > worst) {
+            worst = scaled;
+            candidate = n_ + j;
+            sigma = 1.0;
+          }
+        }
+      if (candidate < 0) {
+        // Re-solve on the final working set from the factors, which clears the round-off the
+        // incremental steps accumulated (large on ill-conditioned H), then check once more.
+        if (!refined) {
+          solveEqualityProblem(p);
+          refined = true;
+          continue;
+        }
+        if (!ignoreRows && !equalitiesHold(p)) return QpStatus::Infeasible;
+        return QpStatus::Optimal;
+      }
+      const StepResult step = addConstraint(p, candidate, sigma, /*mayRefine=*/!refined);
+      if (step == StepResult::NeedsRefinement) {
+        solveEqualityProblem(p);
+        refined = true;
+        continue;
+      }
+      refined = false;
+      if (step == StepResult::Infeasible) return QpStatus::Infeasible;
+      if (step == StepResult::IterationLimit) return QpStatus::IterationLimit;
+      if (step == StepResult::NotPositiveDefinite) return QpStatus::NotPositiveDefinite;
+    }
+  }
+
+  bool equalitiesHold(const QpProblem& p) const {
+    for (int k = 0; k < p_; ++k)
+      if (std::abs(p.C.row(k).dot(x_) - p.d[k]) > 1e-9 * (1.0 + std::abs(p.d[k]))) return false;
+    return true;
+  }
+
+  enum class StepResult { Added, Infeasible, NeedsRefinement, IterationLimit, NotPositiveDefinite };
+
+  /// GI's step for one violated constraint: repeated partial steps (dropping blocking
+  /// constraints) until a full step makes it active. A constraint that looks impossible to add
+  /// before any step was taken is first re-checked on a refined solution (`mayRefine`): at a
+  /// degenerate vertex of an ill-conditioned problem, round-off alone can make a constraint
+  /// through that vertex look violated.
+  StepResult addConstraint(const QpProblem& p, int candidate, double sigma, bool mayRefine) {
+    const bool isRow = candidate >= n_;
+    const int row = candidate - n_;
+    double multiplier = 0.0;  // the candidate's own multiplier, grown by each step
+    while (true) {
+      if (++iterations_ > maxIterations_) return StepResult::IterationLimit;
+      // v = L⁻¹ n_F for the candidate's normal restricted to the free variables.
+      if (isRow) {
+        for (int k = 0; k < nF_; ++k) v_[k] = p.A(row, freeIdx_[k]);
+      } else {
+        v_.head(nF_).setZero();
+        v_[pos_[candidate]] = sigma;
+      }
+      lower().solveInPlace(v_.head(nF_));
+      // u = Qᵀ v, w = v − Q u (the part not explained by active rows), z_F = −L⁻ᵀ w, r = −R⁻¹ u.
+      u_.head(q_).noalias() = Q_.topLeftCorner(nF_, q_).transpose() * v_.head(nF_);
+      w_.head(nF_) = v_.head(nF_);
+      w_.head(nF_).noalias() -= Q_.topLeftCorner(nF_, q_) * u_.head(q_);
+      const double wNorm2 = w_.head(nF_).squaredNorm();
+      const bool dependent = wNorm2 <= square(options.dependencyTolerance) *
+                                           std::max(v_.head(nF_).squaredNorm(), 1e-300);
+      if (dependent) {
+        z_.head(nF_).setZero();
+      } else {
+        z_.head(nF_) = -w_.head(nF_);
+        lower().transpose().solveInPlace(z_.head(nF_));
+      }
+      r_.head(q_) = -u_.head(q_);
+      upperR().solveInPlace(r_.head(q_));
+      // Dual direction of the fixed bounds: ρ_i = −σ_i (H_iF z_F + (A_Eᵀ r)_i + n_i).
+      double scale = 1.0;
+      for (int e = 0; e < q_; ++e) scale = std::max(scale, std::abs(r_[e]));
+      for (int i = 0; i < n_; ++i) {
+        if (state_[i] != BoundState::Lower && state_[i] != BoundState::Upper) continue;
+        double g = isRow ? p.A(row, i) : 0.0;
+        for (int k = 0; k < nF_; ++k) g += p.H(i, freeIdx_[k]) * z_[k];
+        for (int e = 0; e < q_; ++e) g += rowCoefficient(p, e, i) * r_[e];
+        rho_[i] = -boundSign(i) * g;
+        scale = std::max(scale, std::abs(rho_[i]));
+      }
+      // Step lengths: t1 keeps the active multipliers non-negative, t2 satisfies the candidate.
+      const double inf = std::numeric_limits<double>::infinity();
+      const double tiny = 1e-13 * scale;
+      double t1 = inf;
+      int blockRow = -1, blockVar = -1;
+      for (int e = 0; e < q_; ++e)
+        if (rowOf_[e] >= p_ && r_[e] < -tiny) {
+          const double t = lambda_[e] / -r_[e];
+          if (t < t1) {
+            t1 = t;
+            blockRow = e;
+            blockVar = -1;
+          }
+        }
+      for (int i = 0; i < n_; ++i)
+        if ((state_[i] == BoundState::Lower || state_[i] == BoundState::Upper) && rho_[i] < -tiny) {
+          const double t = nu_[i] / -rho_[i];
+          if (t < t1) {
+            t1 = t;
+            blockVar = i;
+            blockRow = -1;
+          }
+        }
+      const double violation =
+          isRow ? p.A.row(row).dot(x_) - p.b[row]
+                : sigma * (x_[candidate] - (sigma > 0 ? p.upper[candidate] : p.lower[candidate]));
+      const double t2 = dependent ? inf : std::max(violation, 0.0) / wNorm2;  // nᵀz = −‖w‖²
+      if (t1 == inf && t2 == inf)
+        return mayRefine && multiplier == 0.0 ? StepResult::NeedsRefinement
+                                              : StepResult::Infeasible;
+      const bool full = t2 <= t1;
+      const double t = full ? t2 : t1;
+      // Move.
+      for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] += t * z_[k];
+      for (int e = 0; e < q_; ++e) lambda_[e] += t * r_[e];
+      for (int i = 0; i < n_; ++i)
+        if (state_[i] == BoundState::Lower || state_[i] == BoundState::Upper) nu_[i] += t * rho_[i];
+      multiplier += t;
+      if (full) {
+        if (isRow) {
+          appendRow(p, p_ + row, multiplier);
+        } else {
+          x_[candidate] = sigma > 0 ? p.upper[candidate] : p.lower[candidate];
+          if (!fixVariable(p, candidate, sigma > 0 ? BoundState::Upper : BoundState::Lower))
+            return StepResult::NotPositiveDefinite;
+          nu_[candidate] = multiplier;
+        }
+        return StepResult::Added;
+      }
+      // Partial step: the blocking constraint's multiplier reached zero; drop it and retry.
+      if (blockRow >= 0)
+        removeRow(blockRow);
+      else if (!freeVariable(p, blockVar))
+        return StepResult::NotPositiveDefinite;
+      mayRefine = false;
+    }
+  }
+
+  // ---------------------------------------------------------------- linear algebra
+  static double square(double a) { return a * a; }
+
+  double boundSign(int i) const { return state_[i] == BoundState::Upper ? 1.0 : -1.0; }
+
+  /// Coefficient of variable i in active row e (an equality row or an inequality row).
+  double rowCoefficient(const QpProblem& p, int e, int i) const {
+    const int r = rowOf_[e];
+    return r < p_ ? p.C(r, i) : p.A(r - p_, i);
+  }
+
+  /// L Lᵀ = H_FF, factored in place in L's storage.
+  bool factorFree(const QpProblem& p) {
+    for (int a = 0; a < nF_; ++a)
+      for (int c = 0; c <= a; ++c) L_(a, c) = p.H(freeIdx_[a], freeIdx_[c]);
+    Eigen::Ref<Eigen::MatrixXd> block = L_.topLeftCorner(nF_, nF_);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(block);
+    return llt.info() == Eigen::Success;
+  }
+
+  /// W column c = L⁻¹ (row e restricted to F).
+  void computeWColumn(const QpProblem& p, int c) {
+    for (int k = 0; k < nF_; ++k) W_(k, c) = rowCoefficient(p, c, freeIdx_[k]);
+    lower().solveInPlace(W_.col(c).head(nF_));
+  }
+
+  /// Gram–Schmidt of W column c against Q's first c columns, twice ("twice is enough").
+  /// Returns false when the column is (numerically) dependent on them.
+  bool orthonormalizeColumn(int c) {
+    const double original = W_.col(c).head(nF_).norm();
+    Q_.col(c).head(nF_) = W_.col(c).head(nF_);
+    R_.col(c).head(c + 1).setZero();
+    for (int pass = 0; pass < 2; ++pass) {
+      tmp_.head(c).noalias() = Q_.topLeftCorner(nF_, c).transpose() * Q_.col(c).head(nF_);
+      Q_.col(c).head(nF_).noalias() -= Q_.topLeftCorner(nF_, c) * tmp_.head(c);
+      R_.col(c).head(c) += tmp_.head(c);
+    }
+    const double norm = Q_.col(c).head(nF_).norm();
+    if (!(norm > options.dependencyTolerance * original) || original == 0.0) return false;
+    R_(c, c) = norm;
+    Q_.col(c).head(nF_) /= norm;
+    return true;
+  }
+
+  /// Adds row r (equality r < p_, inequality p_ + j) to the working set if it is independent of
+  /// the active rows over the free variables (used at start, where dependent rows are skipped).
+  void tryAppendRow(const QpProblem& p, int r) {
+    rowOf_[q_] = r;
+    computeWColumn(p, q_);
+    if (!orthonormalizeColumn(q_)) return;
+    lambda_[q_] = 0.0;
+    if (r >= p_) inE_[r - p_] = 1;
+    ++q_;
+  }
+
+  /// Adds inequality row r (already known independent) with its multiplier.
+  void appendRow(const QpProblem& p, int r, double multiplier) {
+    rowOf_[q_] = r;
+    computeWColumn(p, q_);
+    if (!orthonormalizeColumn(q_)) return;  // cannot happen after a non-dependent step
+    lambda_[q_] = multiplier;
+    inE_[r - p_] = 1;
+    ++q_;
+  }
+
+  void removeRow(int e) {
+    if (rowOf_[e] >= p_) inE_[rowOf_[e] - p_] = 0;
+    for (int c = e; c + 1 < q_; ++c) {
+      rowOf_[c] = rowOf_[c + 1];
+      lambda_[c] = lambda_[c + 1];
+      W_.col(c).head(nF_) = W_.col(c + 1).head(nF_);
+    }
+    --q_;
+    rebuildQR(e);
+  }
+
+  /// Re-orthonormalises W from column `from` on; a column that became dependent is dropped.
+  void rebuildQR(int from) {
+    for (int c = from; c < q_; ++c) {
+      if (orthonormalizeColumn(c)) continue;
+      removeRowNoRebuild(c);
+      --c;
+    }
+  }
+  void removeRowNoRebuild(int e) {
+    if (rowOf_[e] >= p_) inE_[rowOf_[e] - p_] = 0;
+    for (int c = e; c + 1 < q_; ++c) {
+      rowOf_[c] = rowOf_[c + 1];
+      lambda_[c] = lambda_[c + 1];
+      W_.col(c).head(nF_) = W_.col(c + 1).head(nF_);
+    }
+    --q_;
+  }
+
+  /// Variable i leaves the free set: delete its row and column from L, then a rank-one update
+  /// of the trailing block restores L Lᵀ = H_FF (always stable, unlike a downdate).
+  bool fixVariable(const QpProblem& p, int i, BoundState state) {
+    const int k = pos_[i];
+    const int n = nF_;
+    for (int r = k + 1; r < n; ++r) tmp_[r - k - 1] = L_(r, k);
+    for (int c = 0; c < k; ++c)
+      for (int r = k; r + 1 < n; ++r) L_(r, c) = L_(r + 1, c);
+    for (int c = k; c + 1 < n; ++c)
+      for (int r = c; r + 1 < n; ++r) L_(r, c) = L_(r + 1, c + 1);
+    for (int j = k; j + 1 < n; ++j) {
+      const double a = tmp_[j - k], ljj = L_(j, j);
+      const double rr = std::hypot(ljj, a), cs = rr / ljj, sn = a / ljj;
+      L_(j, j) = rr;
+      for (int r = j + 1; r + 1 < n; ++r) {
+        L_(r, j) = (L_(r, j) + sn * tmp_[r - k]) / cs;
+        tmp_[r - k] = cs * tmp_[r - k] - sn * L_(r, j);
+      }
+    }
+    for (int t = k; t + 1 < n; ++t) {
+      freeIdx_[t] = freeIdx_[t + 1];
+      pos_[freeIdx_[t]] = t;
+    }
+    --nF_;
+    pos_[i] = -1;
+    state_[i] = state;
+    for (int c = 0; c < q_; ++c) computeWColumn(p, c);
+    rebuildQR(0);
+    return true;
+  }
+
+  /// Variable i joins the free set, appended last: one forward substitution extends L.
+  bool freeVariable(const QpProblem& p, int i) {
+    const int k = nF_;
+    for (int t = 0; t < k; ++t) tmp_[t] = p.H(freeIdx_[t], i);
+    lower().solveInPlace(tmp_.head(k));
+    const double d2 = p.H(i, i) - tmp_.head(k).squaredNorm();
+    if (!(d2 > 0.0)) return false;
+    const double d = std::sqrt(d2);
+    L_.row(k).head(k) = tmp_.head(k).transpose();
+    L_(k, k) = d;
+    freeIdx_[k] = i;
+    pos_[i] = k;
+    ++nF_;
+    state_[i] = BoundState::Free;
+    nu_[i] = 0.0;
+    // W gains a row: W(k, c) = (a_{c,i} − l · W(0..k−1, c)) / d.
+    for (int c = 0; c < q_; ++c)
+      W_(k, c) = (rowCoefficient(p, c, i) - tmp_.head(k).dot(W_.col(c).head(k))) / d;
+    rebuildQR(0);
+    return true;
+  }
+
+  /// Solves H_FF x + A_EFᵀ λ = a, A_EF x = c with the current factors (range-space form):
+  /// v = L⁻¹a, λ = R⁻¹R⁻ᵀ(Wᵀv − c), x = L⁻ᵀ(v − Wλ). Reads a (rhsA_) and c (rhsC_), writes
+  /// x (dx_) and λ (dl_).
+  void solveKkt() {
+    v_.head(nF_) = rhsA_.head(nF_);
+    lower().solveInPlace(v_.head(nF_));
+    dl_.head(q_).noalias() = W_.topLeftCorner(nF_, q_).transpose() * v_.head(nF_);
+    dl_.head(q_) -= rhsC_.head(q_);
+    R_.topLeftCorner(q_, q_).transpose().triangularView<Eigen::Lower>().solveInPlace(dl_.head(q_));
+    upperR().solveInPlace(dl_.head(q_));
+    dx_.head(nF_) = v_.head(nF_);
+    dx_.head(nF_).noalias() -= W_.topLeftCorner(nF_, q_) * dl_.head(q_);
+    lower().transpose().solveInPlace(dx_.head(nF_));
+  }
+
+  /// x_F and λ_E that solve the equality-constrained problem on the working set, with two
+  /// rounds of iterative refinement: the range-space solve loses accuracy as cond(H) grows
+  /// (1e-9 at cond 1e8), the refined one is accurate to round-off in the KKT residual.
+  void solveEqualityProblem(const QpProblem& p) {
+    // Right-hand sides with the fixed variables moved over: a = −(g_F + H_FB x_B),
+    // c = b_E − A_EB x_B.
+    for (int k = 0; k < nF_; ++k) {
+      const int f = freeIdx_[k];
+      double h = p.g[f];
+      for (int i = 0; i < n_; ++i)
+        if (state_[i] != BoundState::Free) h += p.H(f, i) * x_[i];
+      baseA_[k] = -h;
+    }
+    for (int e = 0; e < q_; ++e) {
+      const int r = rowOf_[e];
+      double rhs = r < p_ ? p.d[r] : p.b[r - p_];
+      for (int i = 0; i < n_; ++i)
+        if (state_[i] != BoundState::Free) rhs -= rowCoefficient(p, e, i) * x_[i];
+      baseC_[e] = rhs;
+    }
+    rhsA_.head(nF_) = baseA_.head(nF_);
+    rhsC_.head(q_) = baseC_.head(q_);
+    solveKkt();
+    for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] = dx_[k];
+    lambda_.head(q_) = dl_.head(q_);
+    for (int round = 0; round < 2; ++round) {
+      // Residuals of the KKT system at the current (x_F, λ).
+      for (int k = 0; k < nF_; ++k) {
+        const int f = freeIdx_[k];
+        double r = baseA_[k];
+        for (int c = 0; c < nF_; ++c) r -= p.H(f, freeIdx_[c]) * x_[freeIdx_[c]];
+        for (int e = 0; e < q_; ++e) r -= rowCoefficient(p, e, f) * lambda_[e];
+        rhsA_[k] = r;
+      }
+      for (int e = 0; e < q_; ++e) {
+        double r = baseC_[e];
+        for (int k = 0; k < nF_; ++k) r -= rowCoefficient(p, e, freeIdx_[k]) * x_[freeIdx_[k]];
+        rhsC_[e] = r;
+      }
+      solveKkt();
+      for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] += dx_[k];
+      lambda_.head(q_) += dl_.head(q_);
+    }
+  }
+
+  /// ν_i = −σ_i (H x + g + A_Eᵀ λ)_i for each fixed variable.
+  void computeBoundMultipliers(const QpProblem& p) {
+    for (int i = 0; i < n_; ++i) {
+      if (state_[i] == BoundState::Free) {
+        nu_[i] = 0.0;
+        continue;
+      }
+      double g = p.g[i] + p.H.row(i).dot(x_);
+      for (int e = 0; e < q_; ++e) g += rowCoefficient(p, e, i) * lambda_[e];
+      nu_[i] = state_[i] == BoundState::Fixed ? -g : -boundSign(i) * g;
+    }
+  }
+
+  // ---------------------------------------------------------------- output
+  void writeSolution(const QpProblem& p, QpSolution& s, bool clamp) {
+    s.x = x_;
+    if (clamp) s.x = s.x.cwiseMax(p.lower).cwiseMin(p.upper);
+    s.inequalityMultipliers.setZero();
+    s.equalityMultipliers.setZero();
+    for (int e = 0; e < q_; ++e) {
+      const int r = rowOf_[e];
+      if (r < p_)
+        s.equalityMultipliers[r] = lambda_[e];
+      else
+        s.inequalityMultipliers[r - p_] = lambda_[e];
+    }
+    // z = −(H x + g + Aᵀλ + Cᵀμ) on fixed variables, 0 on free ones (stationarity, exactly).
+    for (int i = 0; i < n_; ++i) {
+      s.bounds[i] = state_[i];
+      if (state_[i] == BoundState::Free) {
+        s.boundMultipliers[i] = 0.0;
+        continue;
+      }
+      double g = p.g[i] + p.H.row(i).dot(s.x);
+      for (int e = 0; e < q_; ++e) g += rowCoefficient(p, e, i) * lambda_[e];
+      s.boundMultipliers[i] = -g;
+    }
+    for (int j = 0; j < m_; ++j) s.activeRows[j] = inE_[j];
+  }
+
+  QpStatus fail(const QpProblem& p, QpSolution& s, QpStatus status) {
+    // A defined output for every failure: zero, clamped into the bounds where they are sane.
+    s.x.setZero();
+    if (status != QpStatus::InvalidBounds && status != QpStatus::NonFiniteInput)
+      s.x = s.x.cwiseMax(p.lower).cwiseMin(p.upper);
+    s.inequalityMultipliers.setZero();
+    s.equalityMultipliers.setZero();
+    s.boundMultipliers.setZero();
+    std::fill(s.bounds.begin(), s.bounds.end(), BoundState::Free);
+    std::fill(s.activeRows.begin(), s.activeRows.end(), 0);
+    haveWarm_ = false;
+    return status;
+  }
+
+  int n_ = 0, m_ = 0, p_ = 0;
+  int nF_ = 0, q_ = 0;
+  int iterations_ = 0, maxIterations_ = 0;
+  Eigen::MatrixXd L_, W_, Q_, R_;
+  Eigen::VectorXd x_, nu_, v_, w_, z_, rho_, tmp_, u_, r_, lambda_, invNorm_;
+  Eigen::VectorXd rhsA_, rhsC_, baseA_, baseC_, dx_, dl_;  // KKT solves and refinement
+  std::vector<int> rowOf_, freeIdx_, pos_;
+  std::vector<BoundState> state_, warmState_;
+  std::vector<char> inE_, warmRow_;
+  bool haveWarm_ = false;
+};
+static_assert(QpBackend<ActiveSet>);
+
+}  // namespace retarget

@@ -1,0 +1,332 @@
+// The QP backends. ActiveSet is checked by optimality residuals (KKT), not stored answers, on
+// random problems up to condition 1e8; against brute-force enumeration of active sets for
+// n ≤ 6; warm against cold; on infeasible and degenerate sets; and for zero heap allocations.
+
+#include <rapidcheck/catch.h>
+#include <catch2/catch.hpp>
+
+#include <Eigen/Dense>
+#include <cstdint>
+
+#include "allocation_counter.hpp"
+#include "qp_problems.hpp"
+#include "retarget/qp/active_set.hpp"
+#include "retarget/qp/damped_least_squares.hpp"
+
+using namespace retarget;
+
+namespace {
+
+struct Kkt {
+  double stationarity = 0, primal = 0, dual = 0, complementarity = 0;
+  double worst() const { return std::max({stationarity, primal, dual, complementarity}); }
+};
+
+/// KKT residuals in the sign convention of problem.hpp, scaled by the problem's magnitude.
+Kkt kktResiduals(const QpProblem& p, const QpSolution& s) {
+  Kkt k;
+  const Eigen::VectorXd& x = s.x;
+  const double scale =
+      1.0 + p.g.cwiseAbs().maxCoeff() + p.H.cwiseAbs().maxCoeff() * x.cwiseAbs().maxCoeff();
+  Eigen::VectorXd grad = p.H * x + p.g + p.A.transpose() * s.inequalityMultipliers +
+                         p.C.transpose() * s.equalityMultipliers + s.boundMultipliers;
+  k.stationarity = grad.cwiseAbs().maxCoeff() / scale;
+  for (int i = 0; i < p.variables(); ++i) {
+    k.primal = std::max({k.primal, p.lower[i] - x[i], x[i] - p.upper[i]});
+    const double z = s.boundMultipliers[i];
+    // z ≥ 0 only at the upper bound, ≤ 0 only at the lower bound.
+    k.dual = std::max(k.dual, std::max(z, 0.0) * (std::isfinite(p.upper[i]) ? 0.0 : 1.0));
+    k.dual = std::max(k.dual, std::max(-z, 0.0) * (std::isfinite(p.lower[i]) ? 0.0 : 1.0));
+    if (z > 0)
+      k.complementarity = std::max(k.complementarity, z * std::abs(p.upper[i] - x[i]) / scale);
+    if (z < 0)
+      k.complementarity = std::max(k.complementarity, -z * std::abs(x[i] - p.lower[i]) / scale);
+  }
+  for (int j = 0; j < p.inequalities(); ++j) {
+    const double slack = p.A.row(j).dot(x) - p.b[j];
+    k.primal = std::max(k.primal, slack);
+    k.dual = std::max(k.dual, -s.inequalityMultipliers[j]);
+    k.complementarity =
+        std::max(k.complementarity, std::abs(s.inequalityMultipliers[j] * slack) / scale);
+  }
+  for (int e = 0; e < p.equalities(); ++e)
+    k.primal = std::max(k.primal, std::abs(p.C.row(e).dot(x) - p.d[e]));
+  return k;
+}
+
+std::mt19937_64 rngFromRapidCheck() {
+  return std::mt19937_64(*rc::gen::arbitrary<std::uint64_t>());
+}
+
+test::QpShape randomShape(std::mt19937_64& rng, int minN, int maxN, int maxRows) {
+  test::QpShape s;
+  s.n = minN + int(uniformUnit(rng) * (maxN - minN + 1));
+  s.inequalities = int(uniformUnit(rng) * (maxRows + 1));
+  s.equalities = uniformUnit(rng) < 0.3 ? int(uniformUnit(rng) * 3) : 0;
+  const double conditions[] = {1.0, 1e2, 1e4, 1e6, 1e8};
+  s.condition = conditions[int(uniformUnit(rng) * 5)];
+  s.pull = uniformIn(rng, 0.5, 4.0);
+  s.infiniteBounds = uniformUnit(rng) < 0.3 ? 0.3 : 0.0;
+  return s;
+}
+
+/// The exact optimum by enumeration: every choice of active bounds (none, lower, upper per
+/// variable) and active rows; for each, solve the equality-constrained problem and keep the
+/// feasible solution of least cost. Exponential; only for n ≤ 6 and few rows.
+Eigen::VectorXd bruteForce(const QpProblem& p) {
+  const int n = p.variables(), m = p.inequalities(), e = p.equalities();
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd bestX;
+  int boundChoices = 1;
+  for (int i = 0; i < n; ++i) boundChoices *= 3;
+  for (int code = 0; code < boundChoices; ++code)
+    for (int rows = 0; rows < (1 << m); ++rows) {
+      std::vector<Eigen::VectorXd> normals;
+      std::vector<double> rhs;
+      int c = code;
+      bool skip = false;
+      for (int i = 0; i < n; ++i, c /= 3) {
+        if (c % 3 == 0) continue;
+        const double bound = c % 3 == 1 ? p.lower[i] : p.upper[i];
+        if (!std::isfinite(bound)) skip = true;
+        normals.push_back(Eigen::VectorXd::Unit(n, i));
+        rhs.push_back(bound);
+      }
+      if (skip) continue;
+      for (int j = 0; j < m; ++j)
+        if (rows & (1 << j)) {
+          normals.push_back(p.A.row(j).transpose());
+          rhs.push_back(p.b[j]);
+        }
+      for (int k = 0; k < e; ++k) {
+        normals.push_back(p.C.row(k).transpose());
+        rhs.push_back(p.d[k]);
+      }
+      const int q = int(normals.size());
+      if (q > n) continue;
+      Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(n + q, n + q);
+      Eigen::VectorXd r(n + q);
+      kkt.topLeftCorner(n, n) = p.H;
+      r.head(n) = -p.g;
+      for (int a = 0; a < q; ++a) {
+        kkt.block(0, n + a, n, 1) = normals[a];
+        kkt.block(n + a, 0, 1, n) = normals[a].transpose();
+        r[n + a] = rhs[a];
+      }
+      const Eigen::FullPivLU<Eigen::MatrixXd> lu(kkt);
+      if (lu.rank() < n + q) continue;
+      const Eigen::VectorXd x = lu.solve(r).head(n);
+      const double tol = 1e-9;
+      bool feasible =
+          ((x - p.lower).array() >= -tol).all() && ((p.upper - x).array() >= -tol).all();
+      if (m > 0) feasible = feasible && ((p.A * x - p.b).array() <= tol).all();
+      if (e > 0) feasible = feasible && ((p.C * x - p.d).cwiseAbs().array() <= tol).all();
+      if (!feasible) continue;
+      const double cost = 0.5 * x.dot(p.H * x) + p.g.dot(x);
+      if (cost < best) {
+        best = cost;
+        bestX = x;
+      }
+    }
+  return bestX;
+}
+
+}  // namespace
+
+TEST_CASE("ActiveSet: KKT conditions hold to 1e-9 on random problems", "[qp]") {
+  rc::prop("random sizes 15–75, up to 20 rows, condition up to 1e8", [] {
+    auto rng = rngFromRapidCheck();
+    const test::QpShape shape = randomShape(rng, 15, 75, 20);
+    const QpProblem p = test::randomQp(shape, rng);
+    ActiveSet solver(shape.n, shape.inequalities, shape.equalities);
+    QpSolution s(shape.n, shape.inequalities, shape.equalities);
+    RC_ASSERT(solver.solve(p, s) == QpStatus::Optimal);
+    const Kkt k = kktResiduals(p, s);
+    RC_LOG() << "n=" << shape.n << " m=" << shape.inequalities << " cond=" << shape.condition
+             << " kkt: " << k.stationarity << " " << k.primal << " " << k.dual << " "
+             << k.complementarity;
+    RC_ASSERT(k.worst() < 1e-9);
+    int active = 0;
+    for (const BoundState b : s.bounds) active += b != BoundState::Free;
+    RC_TAG(active > shape.n / 5 ? "many active bounds" : "few active bounds");
+  });
+}
+
+TEST_CASE("ActiveSet: equals brute-force enumeration for n ≤ 6", "[qp]") {
+  rc::prop("same optimum as enumerating every active set", [] {
+    auto rng = rngFromRapidCheck();
+    test::QpShape shape = randomShape(rng, 1, 6, 3);
+    shape.equalities = std::min(shape.equalities, 1);
+    const QpProblem p = test::randomQp(shape, rng);
+    ActiveSet solver(shape.n, shape.inequalities, shape.equalities);
+    QpSolution s(shape.n, shape.inequalities, shape.equalities);
+    RC_ASSERT(solver.solve(p, s) == QpStatus::Optimal);
+    const Eigen::VectorXd expected = bruteForce(p);
+    RC_ASSERT(expected.size() == shape.n);
+    RC_ASSERT((s.x - expected).cwiseAbs().maxCoeff() <
+              1e-7 * (1.0 + expected.cwiseAbs().maxCoeff()));
+  });
+}
+
+TEST_CASE("ActiveSet: a warm-started solve equals a cold one", "[qp]") {
+  rc::prop("a stream of nearby problems, warm vs fresh solver", [] {
+    auto rng = rngFromRapidCheck();
+    const test::QpShape shape = randomShape(rng, 15, 75, 20);
+    QpProblem p = test::randomQp(shape, rng);
+    ActiveSet warm(shape.n, shape.inequalities, shape.equalities);
+    QpSolution sw(shape.n, shape.inequalities, shape.equalities), sc = sw;
+    for (int tick = 0; tick < 5; ++tick) {
+      // Drift as a control loop's problem does between ticks.
+      for (int i = 0; i < shape.n; ++i) p.g[i] += uniformIn(rng, -0.05, 0.05);
+      for (int j = 0; j < shape.inequalities; ++j) p.b[j] += uniformIn(rng, 0.0, 0.01);
+      ActiveSet cold(shape.n, shape.inequalities, shape.equalities);
+      RC_ASSERT(warm.solve(p, sw) == QpStatus::Optimal);
+      RC_ASSERT(cold.solve(p, sc) == QpStatus::Optimal);
+      RC_ASSERT(kktResiduals(p, sw).worst() < 1e-9);
+      RC_ASSERT((sw.x - sc.x).cwiseAbs().maxCoeff() < 1e-7 * (1.0 + sc.x.cwiseAbs().maxCoeff()));
+    }
+  });
+}
+
+TEST_CASE("ActiveSet: infeasible problems are reported, never as optimal", "[qp]") {
+  rc::prop("contradictory rows added to a feasible problem", [] {
+    auto rng = rngFromRapidCheck();
+    test::QpShape shape = randomShape(rng, 2, 40, 8);
+    shape.inequalities += 2;
+    QpProblem p = test::randomQp(shape, rng);
+    // a·x ≤ β and −a·x ≤ −β − gap cannot both hold.
+    const int m = shape.inequalities;
+    p.A.row(m - 1) = -p.A.row(m - 2);
+    p.b[m - 1] = -p.b[m - 2] - uniformIn(rng, 0.01, 1.0);
+    ActiveSet solver(shape.n, m, shape.equalities);
+    QpSolution s(shape.n, m, shape.equalities);
+    RC_ASSERT(solver.solve(p, s) == QpStatus::Infeasible);
+    // The documented fallback: x honours the bounds.
+    RC_ASSERT(((s.x - p.lower).array() >= -1e-12).all());
+    RC_ASSERT(((p.upper - s.x).array() >= -1e-12).all());
+    RC_ASSERT(s.x.allFinite());
+  });
+  SECTION("inconsistent equalities") {
+    QpProblem p(3, 0, 2);
+    p.H.setIdentity();
+    p.C << 1, 1, 0, 2, 2, 0;
+    p.d << 1, 3;
+    ActiveSet solver(3, 0, 2);
+    QpSolution s(3, 0, 2);
+    CHECK(solver.solve(p, s) == QpStatus::Infeasible);
+  }
+  SECTION("a row that the bounds cannot meet") {
+    QpProblem p(2, 1, 0);
+    p.H.setIdentity();
+    p.lower << -1, -1;
+    p.upper << 1, 1;
+    p.A << 1, 1;
+    p.b << -3;  // x0 + x1 ≤ −3 needs a corner beyond the box
+    ActiveSet solver(2, 1, 0);
+    QpSolution s(2, 1, 0);
+    CHECK(solver.solve(p, s) == QpStatus::Infeasible);
+    CHECK(s.x.cwiseAbs().maxCoeff() <= 1.0);
+  }
+}
+
+TEST_CASE("ActiveSet: degenerate constraint sets converge without cycling", "[qp]") {
+  std::mt19937_64 rng(99);
+  for (int trial = 0; trial < 50; ++trial) {
+    test::QpShape shape;
+    shape.n = 20;
+    shape.inequalities = 12;
+    shape.condition = 1e6;
+    shape.pull = 5.0;  // most bounds active
+    QpProblem p = test::randomQp(shape, rng);
+    // Redundant copies, a scaled parallel row, and rows that repeat a bound.
+    p.A.row(1) = p.A.row(0);
+    p.b[1] = p.b[0];
+    p.A.row(2) = 3.0 * p.A.row(0);
+    p.b[2] = 3.0 * p.b[0];
+    p.A.row(3).setZero();
+    p.A(3, 4) = 1.0;
+    p.b[3] = p.upper[4];
+    p.A.row(4).setZero();
+    p.A(4, 5) = -2.0;
+    p.b[4] = -2.0 * p.lower[5];
+    ActiveSet solver(shape.n, shape.inequalities, 0);
+    QpSolution s(shape.n, shape.inequalities, 0);
+    REQUIRE(solver.solve(p, s) == QpStatus::Optimal);
+    CAPTURE(trial, s.iterations);
+    CHECK(kktResiduals(p, s).worst() < 1e-9);
+    CHECK(s.iterations < 200);
+  }
+}
+
+TEST_CASE("ActiveSet and DampedLeastSquares: bad input gets a status and a safe x", "[qp]") {
+  QpProblem p(3, 1, 0);
+  p.H.setIdentity();
+  p.g << 1, 2, 3;
+  p.A << 1, 0, 0;
+  p.b << 0;
+  ActiveSet as(3, 1, 0);
+  DampedLeastSquares dls(3);
+  QpSolution s(3, 1, 0);
+
+  QpProblem nan = p;
+  nan.g[1] = std::nan("");
+  CHECK(as.solve(nan, s) == QpStatus::NonFiniteInput);
+  CHECK(s.x.allFinite());
+  CHECK(dls.solve(nan, s) == QpStatus::NonFiniteInput);
+  CHECK(s.x.allFinite());
+
+  QpProblem crossed = p;
+  crossed.lower[0] = 1;
+  crossed.upper[0] = 0;
+  CHECK(as.solve(crossed, s) == QpStatus::InvalidBounds);
+  CHECK(dls.solve(crossed, s) == QpStatus::InvalidBounds);
+
+  QpProblem indefinite = p;
+  indefinite.H(2, 2) = -1;
+  CHECK(as.solve(indefinite, s) == QpStatus::NotPositiveDefinite);
+  CHECK(dls.solve(indefinite, s) == QpStatus::NotPositiveDefinite);
+
+  // A variable with lower == upper is fixed, and its multiplier is whatever stationarity needs.
+  QpProblem fixed = p;
+  fixed.lower[2] = fixed.upper[2] = 0.5;
+  REQUIRE(as.solve(fixed, s) == QpStatus::Optimal);
+  CHECK(s.x[2] == 0.5);
+  CHECK(s.bounds[2] == BoundState::Fixed);
+  CHECK(kktResiduals(fixed, s).stationarity < 1e-14);
+}
+
+TEST_CASE("DampedLeastSquares: the unconstrained optimum, clamped", "[qp]") {
+  std::mt19937_64 rng(4);
+  test::QpShape shape;
+  shape.n = 12;
+  QpProblem p = test::randomQp(shape, rng);
+  DampedLeastSquares dls(12);
+  QpSolution s(12, 0, 0);
+  REQUIRE(dls.solve(p, s) == QpStatus::Optimal);
+  const Eigen::VectorXd unconstrained = p.H.llt().solve(-p.g);
+  CHECK((s.x - unconstrained.cwiseMax(p.lower).cwiseMin(p.upper)).cwiseAbs().maxCoeff() < 1e-9);
+}
+
+TEST_CASE("QP solves allocate nothing", "[qp][allocation]") {
+  std::mt19937_64 rng(8);
+  test::QpShape shape;
+  shape.n = 38;
+  shape.inequalities = 12;
+  shape.equalities = 2;
+  QpProblem p = test::randomQp(shape, rng);
+  ActiveSet as(38, 12, 2);
+  DampedLeastSquares dls(38, 12, 2);
+  QpSolution s(38, 12, 2);
+  as.solve(p, s);  // warm the solver once, as a control loop's first tick does
+  std::size_t count = 0;
+  {
+    const test::AllocationCounter counter;
+    for (int tick = 0; tick < 20; ++tick) {
+      p.g[tick % 38] += 0.1;
+      as.solve(p, s);
+      dls.solve(p, s);
+    }
+    count = counter.count();
+  }
+  CHECK(count == 0);
+}
