@@ -72,7 +72,7 @@ test::QpShape randomShape(std::mt19937_64& rng, int minN, int maxN, int maxRows)
 
 /// The exact optimum by enumeration: every choice of active bounds (none, lower, upper per
 /// variable) and active rows; for each, solve the equality-constrained problem and keep the
-/// feasible solution of least cost. Exponential; only for n ≤ 6 and few rows.
+/// feasible solution of least cost. Exponential (3ⁿ·2ᵐ systems); only for n ≤ 8 and few rows.
 Eigen::VectorXd bruteForce(const QpProblem& p) {
   const int n = p.variables(), m = p.inequalities(), e = p.equalities();
   double best = std::numeric_limits<double>::infinity();
@@ -152,10 +152,10 @@ TEST_CASE("ActiveSet: KKT conditions hold to 1e-9 on random problems", "[qp]") {
   });
 }
 
-TEST_CASE("ActiveSet: equals brute-force enumeration for n ≤ 6", "[qp]") {
+TEST_CASE("ActiveSet: equals brute-force enumeration for n ≤ 8", "[qp]") {
   rc::prop("same optimum as enumerating every active set", [] {
     auto rng = rngFromRapidCheck();
-    test::QpShape shape = randomShape(rng, 1, 6, 3);
+    test::QpShape shape = randomShape(rng, 1, 8, 3);
     shape.equalities = std::min(shape.equalities, 1);
     const QpProblem p = test::randomQp(shape, rng);
     ActiveSet solver(shape.n, shape.inequalities, shape.equalities);

@@ -234,8 +234,10 @@ class ActiveSet {
   }
 
   // ---------------------------------------------------------------- the dual iterations
+  /// Entered right after `start`, whose equality solve is already refined: a warm start that
+  /// needs no iteration then costs one factorisation and one refined solve, not two.
   QpStatus iterate(const QpProblem& p, bool ignoreRows) {
-    bool refined = false;
+    bool refined = true;
     while (true) {
       // Most violated constraint, scaled: bounds of free variables, then inactive rows.
       int candidate = -1;  // variable index, or n_ + row
@@ -338,7 +340,7 @@ class ActiveSet {
       for (int i = 0; i < n_; ++i) {
         if (state_[i] != BoundState::Lower && state_[i] != BoundState::Upper) continue;
         double g = isRow ? p.A(row, i) : 0.0;
-        for (int k = 0; k < nF_; ++k) g += p.H(i, freeIdx_[k]) * z_[k];
+        for (int k = 0; k < nF_; ++k) g += p.H(freeIdx_[k], i) * z_[k];  // symmetric: contiguous
         for (int e = 0; e < q_; ++e) g += rowCoefficient(p, e, i) * r_[e];
         rho_[i] = -boundSign(i) * g;
         scale = std::max(scale, std::abs(rho_[i]));
@@ -572,8 +574,8 @@ class ActiveSet {
     for (int k = 0; k < nF_; ++k) {
       const int f = freeIdx_[k];
       double h = p.g[f];
-      for (int i = 0; i < n_; ++i)
-        if (state_[i] != BoundState::Free) h += p.H(f, i) * x_[i];
+      for (int i = 0; i < n_; ++i)  // H is symmetric: read column f, which is contiguous
+        if (state_[i] != BoundState::Free) h += p.H(i, f) * x_[i];
       baseA_[k] = -h;
     }
     for (int e = 0; e < q_; ++e) {
@@ -593,7 +595,7 @@ class ActiveSet {
       for (int k = 0; k < nF_; ++k) {
         const int f = freeIdx_[k];
         double r = baseA_[k];
-        for (int c = 0; c < nF_; ++c) r -= p.H(f, freeIdx_[c]) * x_[freeIdx_[c]];
+        for (int c = 0; c < nF_; ++c) r -= p.H(freeIdx_[c], f) * x_[freeIdx_[c]];
         for (int e = 0; e < q_; ++e) r -= rowCoefficient(p, e, f) * lambda_[e];
         rhsA_[k] = r;
       }
