@@ -13,6 +13,7 @@ add_executable(retarget_tests
   test_kinematics.cpp
   test_generators.cpp
   test_qp.cpp
+  test_retargeter.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})

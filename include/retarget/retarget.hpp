@@ -2,6 +2,11 @@
 // Umbrella header: everything that needs Eigen alone. The URDF loader (model/urdf.hpp) is
 // separate because it needs urdfdom; link retarget::urdf to use it.
 
+#include "retarget/constraints/base_velocity_limits.hpp"
+#include "retarget/constraints/constraint.hpp"
+#include "retarget/constraints/joint_position_limits.hpp"
+#include "retarget/constraints/joint_velocity_limits.hpp"
+#include "retarget/constraints/linear_joint_coupling.hpp"
 #include "retarget/core/error.hpp"
 #include "retarget/generators/human.hpp"
 #include "retarget/generators/humanoid.hpp"
@@ -17,3 +22,10 @@
 #include "retarget/model/description.hpp"
 #include "retarget/model/model.hpp"
 #include "retarget/model/pose.hpp"
+#include "retarget/qp/active_set.hpp"
+#include "retarget/qp/backend.hpp"
+#include "retarget/qp/damped_least_squares.hpp"
+#include "retarget/qp/problem.hpp"
+#include "retarget/retargeting/human_frame.hpp"
+#include "retarget/retargeting/link_map.hpp"
+#include "retarget/retargeting/retargeter.hpp"

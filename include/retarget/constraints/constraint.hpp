@@ -1,0 +1,74 @@
+#pragma once
+// What a retargeting constraint is (DESIGN §2.4, G(s) ν ≤ g(s)): a small policy that, once per
+// tick, tightens the QP's variable bounds and fills its own block of general rows. The
+// retargeter owns one instance of each constraint type it is given, resets the bounds to ±∞,
+// then lets each constraint apply itself in order; bounds therefore intersect.
+//
+// A constraint type C provides
+//   - `static constexpr bool needsRows`: whether it writes general rows A ν ≤ b (a backend that
+//     ignores rows then fails to compile with it);
+//   - `int rows() const`: how many rows it writes, fixed once constructed (the QP is sized from
+//     it);
+//   - `void apply(const ConstraintContext&, QpProblem&, int firstRow) noexcept`: tighten
+//     lower/upper and fill rows [firstRow, firstRow + rows()) of A and b; no allocation;
+//   - optionally `void project(Eigen::VectorXd& s) const noexcept`, called on the joint
+//     coordinates after integration (position limits use it to remove the last ulp of
+//     round-off, so that outputs never leave the limits).
+
+#include <Eigen/Core>
+#include <concepts>
+#include <string>
+#include <vector>
+
+#include "retarget/core/error.hpp"
+#include "retarget/model/data.hpp"
+#include "retarget/qp/problem.hpp"
+
+namespace retarget {
+
+/// The state a constraint sees: the robot at the start of the step and the step length.
+struct ConstraintContext {
+  const Model& model;
+  const Data& data;          // forward kinematics at (base, s) done
+  const Pose& base;          // world pose of the base
+  const Eigen::VectorXd& s;  // joint coordinates (model.variableCount())
+  double dt;                 // > 0, finite
+};
+
+template <class C>
+concept RetargetingConstraint = requires(C& c, const C& cc, const ConstraintContext& context,
+                                         QpProblem& problem, int row) {
+  { C::needsRows } -> std::convertible_to<bool>;
+  { cc.rows() } -> std::convertible_to<int>;
+  { c.apply(context, problem, row) }
+  noexcept;
+};
+
+/// The joint (independent coordinate) names of a model, kept by constraints so that their
+/// set-up functions can take names without holding on to the model.
+class JointNames {
+ public:
+  explicit JointNames(const Model& model) : robot_(model.name()) {
+    for (const Variable& v : model.variables()) names_.push_back(v.name);
+  }
+  int size() const { return static_cast<int>(names_.size()); }
+  /// Index of a joint; throws naming the constraint and the joint when there is none.
+  int index(const std::string& joint, const char* constraint) const {
+    for (int i = 0; i < size(); ++i)
+      if (names_[i] == joint) return i;
+    throw Error(std::string(constraint) + ": robot '" + robot_ + "' has no independent joint '" +
+                joint + "'");
+  }
+
+ private:
+  std::string robot_;
+  std::vector<std::string> names_;
+};
+
+/// Tightens bound i of the problem to [lower, upper] ∩ its current bounds.
+inline void tightenBounds(QpProblem& problem, int i, double lower, double upper) noexcept {
+  if (lower > problem.lower[i]) problem.lower[i] = lower;
+  if (upper < problem.upper[i]) problem.upper[i] = upper;
+}
+
+}  // namespace retarget

@@ -1,0 +1,61 @@
+#pragma once
+// JointPositionLimits (DESIGN §2.4): joint position limits stated as velocity bounds for one
+// step, (s_min − s)/dt ≤ ṡ ≤ (s_max − s)/dt, so that s + ṡ dt stays inside the limits. The
+// retargeter keeps s inside the limits at all times (it clamps the initial configuration), so
+// 0 is always within these bounds and they never conflict with velocity limits. `project`
+// removes the round-off of s + ṡ dt (at most an ulp past a limit).
+
+#include <Eigen/Core>
+#include <cmath>
+#include <string>
+
+#include "retarget/constraints/constraint.hpp"
+#include "retarget/core/error.hpp"
+
+namespace retarget {
+
+class JointPositionLimits {
+ public:
+  static constexpr bool needsRows = false;
+
+  /// Limits from the model (continuous joints: none).
+  explicit JointPositionLimits(const Model& model)
+      : joints_(model), lower_(model.variableCount()), upper_(model.variableCount()) {
+    for (int i = 0; i < model.variableCount(); ++i) {
+      lower_[i] = model.variable(i).limits.lower;
+      upper_[i] = model.variable(i).limits.upper;
+    }
+  }
+
+  /// Narrows (or widens) one joint's limits, e.g. to keep clear of a mechanical stop.
+  void setLimits(const std::string& joint, double lower, double upper) {
+    const int i = joints_.index(joint, "JointPositionLimits");
+    if (!(lower <= upper) || std::isnan(lower) || std::isnan(upper))
+      throw Error("JointPositionLimits: joint '" + joint + "': lower limit " +
+                  std::to_string(lower) + " is not ≤ upper limit " + std::to_string(upper));
+    lower_[i] = lower;
+    upper_[i] = upper;
+  }
+
+  const Eigen::VectorXd& lower() const { return lower_; }
+  const Eigen::VectorXd& upper() const { return upper_; }
+
+  int rows() const { return 0; }
+
+  void apply(const ConstraintContext& c, QpProblem& p, int /*firstRow*/) noexcept {
+    const int offset = c.model.baseDofs();
+    const double inverseDt = 1.0 / c.dt;
+    for (int i = 0; i < lower_.size(); ++i)
+      tightenBounds(p, offset + i, (lower_[i] - c.s[i]) * inverseDt,
+                    (upper_[i] - c.s[i]) * inverseDt);
+  }
+
+  void project(Eigen::VectorXd& s) const noexcept { s = s.cwiseMax(lower_).cwiseMin(upper_); }
+
+ private:
+  JointNames joints_;
+  Eigen::VectorXd lower_, upper_;
+};
+static_assert(RetargetingConstraint<JointPositionLimits>);
+
+}  // namespace retarget

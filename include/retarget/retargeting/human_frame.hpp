@@ -1,0 +1,29 @@
+#pragma once
+// One sample of the human: per segment, world orientation I_R_H, world angular velocity I_ω_H
+// and world position. Segment i is whatever the link map calls segment i (the motion readers
+// use the 23 Xsens segment names; DESIGN §1). This is the one in-memory type every motion
+// source produces and the retargeter consumes.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "retarget/lie/so3.hpp"
+
+namespace retarget {
+
+struct HumanFrame {
+  double time = 0.0;                       // seconds
+  std::vector<Quaternion> orientations;    // I_R_H per segment (unit quaternions)
+  std::vector<Vector3> angularVelocities;  // I_ω_H per segment, rad/s (empty: not measured)
+  std::vector<Vector3> positions;          // segment origin in the world, metres (may be empty)
+
+  HumanFrame() = default;
+  explicit HumanFrame(int segments)
+      : orientations(static_cast<std::size_t>(segments), Quaternion::Identity()),
+        angularVelocities(static_cast<std::size_t>(segments), Vector3::Zero()),
+        positions(static_cast<std::size_t>(segments), Vector3::Zero()) {}
+
+  int segmentCount() const { return static_cast<int>(orientations.size()); }
+};
+
+}  // namespace retarget

@@ -1,0 +1,49 @@
+#pragma once
+// The link map (DESIGN §2.1): which robot link follows which human segment, through which
+// constant rotation Hi_R_Ri, with which weight and gain. The desired orientation of robot link
+// i is I_R*_Ri = I_R_Hi · Hi_R_Ri; its desired angular velocity is I_ω_Hi unchanged.
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "retarget/lie/so3.hpp"
+
+namespace retarget {
+
+/// Gain that closes the whole orientation error in one step (K = 1/dt): the default.
+inline constexpr double kDeadbeatGain = std::numeric_limits<double>::infinity();
+
+struct MappedLink {
+  std::string robotLink;                // a link (frame) of the robot model
+  int segment = -1;                     // index of the human segment in HumanFrame
+  Matrix3 H_R_R = Matrix3::Identity();  // human segment frame → robot link frame
+  double weight = 1.0;                  // w_i ≥ 0 in Σ w_i ‖V_i + K_i E_i‖²
+  double gain = kDeadbeatGain;          // K_i in 1/s; the step uses min(K_i, 1/dt)
+};
+
+struct LinkMap {
+  std::vector<std::string> segments;  // human segment names; index = HumanFrame segment index
+  std::vector<MappedLink> links;
+  /// The mapped link whose human segment gives the heading (the pelvis, usually) for the
+  /// alignment done by Retargeter::initialize; −1: the mapped link on the robot's root body, if
+  /// there is one.
+  int headingLink = -1;
+
+  /// Adds a link; the segment is added to `segments` when new. Returns the link's index.
+  int add(const std::string& segment, const std::string& robotLink,
+          const Matrix3& H_R_R = Matrix3::Identity(), double weight = 1.0,
+          double gain = kDeadbeatGain) {
+    int index = -1;
+    for (int i = 0; i < static_cast<int>(segments.size()); ++i)
+      if (segments[i] == segment) index = i;
+    if (index < 0) {
+      index = static_cast<int>(segments.size());
+      segments.push_back(segment);
+    }
+    links.push_back({robotLink, index, H_R_R, weight, gain});
+    return static_cast<int>(links.size()) - 1;
+  }
+};
+
+}  // namespace retarget

@@ -1,0 +1,610 @@
+#pragma once
+// Retargeter<ErrorMap, Backend, Constraints...>: the dynamical inverse kinematics of DESIGN §2.3,
+// one QP per tick.
+//
+// Per mapped link i, with desired orientation R*_i = I_R_Hi · Hi_R_Ri and desired angular
+// velocity ω*_i = I_ω_Hi, the step solves
+//
+//   ν = argmin Σ_i w_i ‖J_i ν − y_i‖² + ‖Λ ν‖²   subject to the constraints' bounds and rows,
+//   y_i = K_i E_i + c ω*_i,   E_i = ErrorMap::error(R*_i, R_i(q)),
+//
+// i.e. the paper's law V_i + K_i E_i = 0 in least squares, then integrates ν over dt. How the
+// target's own motion enters (the coefficient c) depends on when the targets hold:
+//  - TargetTiming::EndOfStep (default): the targets set before step(dt) are where the robot
+//    should be at the end of the step (the newest suit sample). The error at the start of the
+//    step is E_i − ω*_i dt, so y_i = K_i E_i + (1 − K_i dt) ω*_i. With the default deadbeat gain
+//    K_i = 1/dt this is y_i = E_i / dt: the step lands on the target, to first order, and the
+//    feed-forward is exact over the interval (DESIGN §6: an order of magnitude more accurate
+//    than the textbook form at the same cost).
+//  - TargetTiming::StartOfStep: the textbook form, E and ω* both at the start, explicit Euler:
+//    y_i = K_i E_i + ω*_i.
+// K_i is capped at 1/dt (beyond that a step would overshoot). ν = (v_B, ω_B, ṡ) for a floating
+// base, ṡ for a fixed one. Integration: s ← s + ṡ dt, p_B ← p_B + v_B dt,
+// R_B ← exp([ω_B]× dt) R_B.
+//
+// The tick (setTarget, setTargets, step, trackingErrors) is noexcept and allocates nothing.
+// Bad input is rejected with a status and the output held: dt not finite or ≤ 0, targets that
+// are not finite rotations. Outputs never contain NaN and never leave the model's joint limits.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "retarget/constraints/constraint.hpp"
+#include "retarget/constraints/joint_position_limits.hpp"
+#include "retarget/constraints/joint_velocity_limits.hpp"
+#include "retarget/core/error.hpp"
+#include "retarget/kinematics/forward_kinematics.hpp"
+#include "retarget/kinematics/jacobian.hpp"
+#include "retarget/lie/rotation_error.hpp"
+#include "retarget/lie/so3.hpp"
+#include "retarget/qp/active_set.hpp"
+#include "retarget/qp/backend.hpp"
+#include "retarget/retargeting/human_frame.hpp"
+#include "retarget/retargeting/link_map.hpp"
+
+namespace retarget {
+
+enum class Status : std::uint8_t {
+  Ok,
+  ConstraintsInfeasible,  // the constraints' rows cannot all hold: bounds kept, rows relaxed
+  IterationLimit,         // QP stopped at its iteration bound: output within bounds, suboptimal
+  InvalidTimeStep,        // dt not finite or ≤ 0: output held, velocities zero
+  InvalidTarget,          // a target is not a finite rotation (or was never set): output held
+  SolverFailure,          // the QP failed (should not happen with a regularised cost): held
+};
+
+inline const char* toString(Status status) {
+  switch (status) {
+    case Status::Ok:
+      return "ok";
+    case Status::ConstraintsInfeasible:
+      return "constraints infeasible (rows relaxed, limits held)";
+    case Status::IterationLimit:
+      return "QP iteration limit";
+    case Status::InvalidTimeStep:
+      return "invalid time step";
+    case Status::InvalidTarget:
+      return "invalid target";
+    case Status::SolverFailure:
+      return "QP solver failure";
+  }
+  return "unknown";
+}
+
+/// When the targets set before a step hold (see the header comment).
+enum class TargetTiming : std::uint8_t { EndOfStep, StartOfStep };
+
+/// Optional tracking of a human segment's position by the floating base (DESIGN §2, issue 4):
+/// p*_B = scale · p_H + offset, with its own weight and gain.
+struct BasePositionTracking {
+  bool enabled = false;
+  int segment = -1;                  // index in HumanFrame::positions
+  double scale = 1.0;                // robot / human size ratio (e.g. leg lengths)
+  Vector3 offset = Vector3::Zero();  // world, metres, added after scaling
+  double weight = 1.0;
+  double gain = kDeadbeatGain;
+};
+
+struct RetargeterOptions {
+  double regularization = 1e-4;  // λ in ‖Λν‖² = λ Σ ṡ² (joints); > 0 keeps the QP's H SPD
+  double baseRegularization = 1e-4;  // the same for the six base velocities
+  double feedForward = 1.0;          // c scale on ω* (0: feedback only)
+  TargetTiming timing = TargetTiming::EndOfStep;
+  bool alignHeading = true;                // initialize(): turn the robot to the human's heading
+  int initializationIterations = 300;      // initialize(): at most this many static steps
+  double initializationTolerance = 1e-11;  // ... until max |Δs| (rad or m) falls below this
+  double initializationErrorCap = 0.3;     // rad: cap on each link's error while initialising
+  BasePositionTracking basePosition;
+};
+
+template <RotationError ErrorMap = LogMap, QpBackend Backend = ActiveSet,
+          RetargetingConstraint... Constraints>
+class Retargeter {
+  static_assert(Backend::enforcesInequalities || !(Constraints::needsRows || ...),
+                "this QP backend ignores general rows (A x <= b), and a constraint of this "
+                "Retargeter needs them: use the ActiveSet backend or drop that constraint");
+
+ public:
+  using Options = RetargeterOptions;
+
+  /// Builds every constraint from the model (each constraint type must be constructible from
+  /// `const Model&`). Throws retarget::Error naming the map entry or option at fault.
+  Retargeter(Model model, LinkMap map,
+             Options options = {}) requires(std::constructible_from<Constraints, const Model&>&&...)
+      : model_(std::move(model)),
+        data_(model_),
+        map_(std::move(map)),
+        options_(options),
+        constraints_(Constraints(model_)...) {
+    setUp();
+  }
+
+  /// Takes configured constraint instances (e.g. a LinearJointCoupling with its rows).
+  Retargeter(Model model, LinkMap map, Options options, Constraints... constraints)
+      : model_(std::move(model)),
+        data_(model_),
+        map_(std::move(map)),
+        options_(options),
+        constraints_(std::move(constraints)...) {
+    setUp();
+  }
+
+  // ------------------------------------------------------------------ set-up (may throw)
+
+  /// Sets the robot's posture; joints are clamped into their limits. Throws on a wrong size or
+  /// non-finite values.
+  void setConfiguration(const Pose& base, const Eigen::VectorXd& s) {
+    if (s.size() != model_.variableCount())
+      throw Error("Retargeter::setConfiguration: robot '" + model_.name() + "' has " +
+                  std::to_string(model_.variableCount()) + " joint coordinates, got " +
+                  std::to_string(s.size()));
+    if (!s.allFinite() || !base.p.allFinite() || !base.R.allFinite())
+      throw Error("Retargeter::setConfiguration: non-finite configuration");
+    base_ = model_.floatingBase() ? Pose{orthonormalize(base.R), base.p} : base;
+    s_ = s;
+    keepWithinLimits();
+    nu_.setZero();
+  }
+
+  /// Starts streaming on the right posture (DESIGN §6, "a good first frame"): sets the frame's
+  /// targets, aligns the heading of the robot with the human's (floating base: the base takes
+  /// the orientation its mapped link asks for; fixed base: the human data are turned about the
+  /// vertical), then iterates the step on these targets, held still, until the posture stops
+  /// moving. Returns the status of the last iteration. Throws if the frame's targets are bad.
+  Status initialize(const HumanFrame& frame) {
+    if (setTargets(frame) != Status::Ok)
+      throw Error(
+          "Retargeter::initialize: the first frame is missing segments or holds a "
+          "non-finite or non-unit orientation (" +
+          firstInvalidTarget() + ")");
+    if (options_.alignHeading) alignHeading();
+    for (std::size_t i = 0; i < links_.size(); ++i) omegaStar_[i].setZero();
+    const Vector3 velocityTarget = baseVelocityTarget_;
+    baseVelocityTarget_.setZero();
+    Status status = Status::Ok;
+    initializationIterations_ = 0;
+    errorClip_ = options_.initializationErrorCap;
+    // Root to leaves: stage d weights only the links with at most d mapped ancestors, so each
+    // joint is settled from its own link once its parents are right. All at once, the errors of
+    // distal links (which wrap at π) can drive a proximal joint the wrong way onto its limit,
+    // a local minimum the step cannot leave.
+    // A last stage (maxDepth_ + 1) lifts the error cap, so that the posture converges to the
+    // minimum of the error itself even where some errors stay large (postures beyond limits).
+    for (int stage = 0; stage <= maxDepth_ + 1 && !failed(status); ++stage) {
+      activeDepth_ = stage;
+      const bool last = stage == maxDepth_ + 1;
+      if (last) errorClip_ = std::numeric_limits<double>::infinity();
+      const double tolerance = last ? options_.initializationTolerance : 1e-6;
+      for (int it = 0; it < options_.initializationIterations; ++it) {
+        previous_ = s_;
+        const Pose previousBase = base_;
+        status = step(1.0);  // dt only scales ν here; 1 s lets velocity limits pass big moves
+        ++initializationIterations_;
+        if (failed(status)) break;
+        double change = (s_ - previous_).cwiseAbs().maxCoeff();
+        if (model_.floatingBase())
+          change = std::max({change, (base_.p - previousBase.p).cwiseAbs().maxCoeff(),
+                             (base_.R - previousBase.R).cwiseAbs().maxCoeff()});
+        if (!(change > tolerance)) break;
+      }
+    }
+    activeDepth_ = std::numeric_limits<int>::max();
+    errorClip_ = std::numeric_limits<double>::infinity();
+    setTargets(frame);  // restores the angular velocities
+    baseVelocityTarget_ = velocityTarget;
+    nu_.setZero();
+    return status;
+  }
+
+  static bool failed(Status s) {
+    return s == Status::InvalidTarget || s == Status::InvalidTimeStep || s == Status::SolverFailure;
+  }
+
+ public:
+  /// Number of static steps the last initialize() took.
+  int initializationIterations() const { return initializationIterations_; }
+
+  // ------------------------------------------------------------------ the tick (noexcept)
+
+  /// Target of mapped link `link`: the human segment's world orientation and angular velocity.
+  /// A matrix that is not a finite rotation (‖RᵀR − I‖ > 1e-6) marks the target invalid: step()
+  /// then holds the output until a valid one arrives.
+  Status setTarget(int link, const Matrix3& I_R_H, const Vector3& I_omega_H) noexcept {
+    if (link < 0 || link >= linkCount()) return Status::InvalidTarget;
+    const bool valid =
+        I_R_H.allFinite() && I_omega_H.allFinite() &&
+        (I_R_H.transpose() * I_R_H - Matrix3::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
+        I_R_H.determinant() > 0.0;
+    return storeTarget(link, valid, I_R_H, I_omega_H);
+  }
+
+  /// Quaternion form. A quaternion whose norm is within 10 % of 1 is normalised (suits stream
+  /// single-precision values); any other, or a non-finite one, marks the target invalid.
+  Status setTarget(int link, const Quaternion& I_q_H, const Vector3& I_omega_H) noexcept {
+    if (link < 0 || link >= linkCount()) return Status::InvalidTarget;
+    const double norm = I_q_H.norm();
+    const bool valid = std::isfinite(norm) && std::abs(norm - 1.0) <= 0.1 && I_omega_H.allFinite();
+    const Matrix3 R =
+        valid ? Quaternion(I_q_H.coeffs() / norm).toRotationMatrix() : Matrix3::Identity();
+    return storeTarget(link, valid, R, I_omega_H);
+  }
+
+  /// All targets from one human frame (each link reads its segment). Missing angular
+  /// velocities (an empty vector) count as zero. Returns InvalidTarget if any link's target is
+  /// bad; the others are still taken.
+  Status setTargets(const HumanFrame& frame) noexcept {
+    Status status = Status::Ok;
+    const int segments = frame.segmentCount();
+    const bool haveVelocities = !frame.angularVelocities.empty();
+    for (int i = 0; i < linkCount(); ++i) {
+      const int seg = links_[i].segment;
+      Status s = Status::InvalidTarget;
+      if (seg < segments &&
+          (!haveVelocities || seg < static_cast<int>(frame.angularVelocities.size())))
+        s = setTarget(i, frame.orientations[seg],
+                      haveVelocities ? frame.angularVelocities[seg] : Vector3::Zero().eval());
+      else
+        storeTarget(i, false, Matrix3::Identity(), Vector3::Zero());
+      if (s != Status::Ok) status = s;
+    }
+    const BasePositionTracking& bp = options_.basePosition;
+    if (bp.enabled) {
+      if (bp.segment < static_cast<int>(frame.positions.size()) &&
+          frame.positions[bp.segment].allFinite())
+        setBasePositionTarget(bp.scale * frame.positions[bp.segment] + bp.offset, Vector3::Zero());
+      else
+        status = Status::InvalidTarget;
+    }
+    return status;
+  }
+
+  /// Base position target (world) and its velocity, when base position tracking is enabled.
+  void setBasePositionTarget(const Vector3& position, const Vector3& velocity) noexcept {
+    if (!position.allFinite() || !velocity.allFinite()) return;
+    basePositionTarget_ = position;
+    baseVelocityTarget_ = velocity;
+    haveBasePositionTarget_ = true;
+  }
+
+  /// One tick: solve the QP at the current posture and integrate over dt (the caller's dt,
+  /// never a clock, so that runs replay exactly).
+  Status step(double dt) noexcept {
+    if (!(dt > 0.0) || !std::isfinite(dt)) return hold(Status::InvalidTimeStep);
+    if (invalidTargets_ > 0) return hold(Status::InvalidTarget);
+    forwardKinematics(model_, data_, base_, s_);
+    buildCost(dt);
+    applyConstraints(dt);
+    qpStatus_ = backend_.solve(problem_, solution_);
+    Status status = Status::Ok;
+    switch (qpStatus_) {
+      case QpStatus::Optimal:
+        break;
+      case QpStatus::Infeasible:
+        status = Status::ConstraintsInfeasible;
+        break;
+      case QpStatus::IterationLimit:
+        status = Status::IterationLimit;
+        break;
+      default:
+        return hold(Status::SolverFailure);
+    }
+    if (!solution_.x.allFinite()) return hold(Status::SolverFailure);
+    nu_ = solution_.x;
+    integrate(dt);
+    status_ = status;
+    return status;
+  }
+
+  /// Angle (rad) between each mapped link's orientation at the current output and its current
+  /// target; recomputes forward kinematics (about as costly as that).
+  const Eigen::VectorXd& trackingErrors() noexcept {
+    forwardKinematics(model_, data_, base_, s_);
+    for (int i = 0; i < linkCount(); ++i)
+      errors_[i] = angleBetween(targetOrientation(i), linkOrientation(i));
+    return errors_;
+  }
+
+  // ------------------------------------------------------------------ outputs
+
+  const Eigen::VectorXd& jointPositions() const { return s_; }  // model.variables() order
+  auto jointVelocities() const { return nu_.tail(model_.variableCount()); }
+  const Eigen::VectorXd& velocity() const { return nu_; }  // ν of the last step
+  const Pose& basePose() const { return base_; }
+  Status status() const { return status_; }
+  QpStatus qpStatus() const { return qpStatus_; }
+  const QpSolution& qpSolution() const { return solution_; }
+  const QpProblem& qpProblem() const { return problem_; }
+
+  /// R*_i: the desired world orientation of mapped link i (heading alignment included).
+  const Matrix3& targetOrientation(int link) const { return targetR_[link]; }
+  const Vector3& targetAngularVelocity(int link) const { return omegaStar_[link]; }
+  /// Heading rotation applied to the human data (fixed base; identity for a floating base).
+  const Matrix3& headingAlignment() const { return heading_; }
+
+  const Model& model() const { return model_; }
+  const LinkMap& linkMap() const { return map_; }
+  const Options& options() const { return options_; }
+  int linkCount() const { return static_cast<int>(links_.size()); }
+  /// Frame index in the model of mapped link i.
+  int linkFrame(int link) const { return links_[link].frame; }
+
+  template <class C>
+  C& constraint() {
+    return std::get<C>(constraints_);
+  }
+  template <class C>
+  const C& constraint() const {
+    return std::get<C>(constraints_);
+  }
+
+ private:
+  struct ResolvedLink {
+    int frame = 0, body = 0, segment = 0;
+    Matrix3 body_R_frame, H_R_R;
+    double weight = 1.0, gain = kDeadbeatGain;
+    int depth = 0;  // number of mapped links on bodies strictly above this link's body
+  };
+
+  void setUp() {
+    const std::string where = "Retargeter for robot '" + model_.name() + "'";
+    auto positiveFinite = [&](double v, const std::string& name) {
+      if (!(v > 0.0) || !std::isfinite(v))
+        throw Error(where + ": option '" + name + "' must be finite and > 0, got " +
+                    std::to_string(v));
+    };
+    positiveFinite(options_.regularization, "regularization");
+    positiveFinite(options_.baseRegularization, "baseRegularization");
+    if (!std::isfinite(options_.feedForward))
+      throw Error(where + ": option 'feedForward' must be finite");
+    if (options_.initializationIterations < 1)
+      throw Error(where + ": option 'initializationIterations' must be ≥ 1");
+    if (map_.links.empty()) throw Error(where + ": the link map has no links");
+    const int segments = static_cast<int>(map_.segments.size());
+    for (std::size_t i = 0; i < map_.links.size(); ++i) {
+      const MappedLink& m = map_.links[i];
+      const std::string entry =
+          where + ": link map entry " + std::to_string(i) + " (robot link '" + m.robotLink + "')";
+      const int frame = model_.findFrame(m.robotLink);
+      if (frame < 0) throw Error(entry + ": the robot has no such link");
+      if (m.segment < 0 || m.segment >= segments)
+        throw Error(entry + ": segment index " + std::to_string(m.segment) + " is not one of the " +
+                    std::to_string(segments) + " segments of the map");
+      if (!m.H_R_R.allFinite() ||
+          (m.H_R_R.transpose() * m.H_R_R - Matrix3::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+          m.H_R_R.determinant() <= 0.0)
+        throw Error(entry + ": H_R_R is not a rotation matrix");
+      if (!(m.weight >= 0.0) || !std::isfinite(m.weight))
+        throw Error(entry + ": weight must be finite and ≥ 0");
+      if (!(m.gain > 0.0)) throw Error(entry + ": gain must be > 0 (use kDeadbeatGain for 1/dt)");
+      for (std::size_t j = 0; j < i; ++j)
+        if (map_.links[j].robotLink == m.robotLink)
+          throw Error(entry + ": the link is already mapped by entry " + std::to_string(j));
+      const Frame& f = model_.frame(frame);
+      links_.push_back(
+          {frame, f.body, m.segment, f.body_M_frame.R, orthonormalize(m.H_R_R), m.weight, m.gain});
+    }
+    std::vector<char> mapped(static_cast<std::size_t>(model_.bodyCount()), 0);
+    for (const ResolvedLink& l : links_) mapped[l.body] = 1;
+    for (ResolvedLink& l : links_) {
+      for (int b = model_.body(l.body).parent; b >= 0; b = model_.body(b).parent)
+        l.depth += mapped[b];
+      maxDepth_ = std::max(maxDepth_, l.depth);
+    }
+    if (map_.headingLink < -1 || map_.headingLink >= linkCount())
+      throw Error(where + ": headingLink " + std::to_string(map_.headingLink) +
+                  " is not a link map entry");
+    const BasePositionTracking& bp = options_.basePosition;
+    if (bp.enabled) {
+      if (!model_.floatingBase())
+        throw Error(where + ": base position tracking needs a floating base");
+      if (bp.segment < 0 || bp.segment >= segments)
+        throw Error(where + ": basePosition.segment " + std::to_string(bp.segment) +
+                    " is not a segment of the map");
+      positiveFinite(bp.scale, "basePosition.scale");
+      positiveFinite(bp.weight, "basePosition.weight");
+      if (!bp.offset.allFinite()) throw Error(where + ": basePosition.offset must be finite");
+      if (!(bp.gain > 0.0)) throw Error(where + ": basePosition.gain must be > 0");
+    }
+
+    const int nv = model_.nv(), links = linkCount();
+    int rows = 0;
+    std::apply([&](const auto&... c) { ((rows += c.rows()), ...); }, constraints_);
+    problem_.resize(nv, rows, 0);
+    solution_.resize(nv, rows, 0);
+    backend_.reserve(nv, rows, 0);
+    const int support = model_.baseDofs() + model_.bodyCount();
+    columns_.assign(static_cast<std::size_t>(support), 0);
+    axes_.setZero(3, support);
+    s_.setZero(model_.variableCount());
+    previous_ = s_;
+    nu_.setZero(nv);
+    errors_.setZero(links);
+    rawR_.assign(static_cast<std::size_t>(links), Matrix3::Identity());
+    targetR_ = rawR_;
+    omegaRaw_.assign(static_cast<std::size_t>(links), Vector3::Zero());
+    omegaStar_ = omegaRaw_;
+    targetValid_.assign(static_cast<std::size_t>(links), 0);
+    invalidTargets_ = links;  // nothing set yet
+    keepWithinLimits();
+  }
+
+  Status storeTarget(int link, bool valid, const Matrix3& I_R_H,
+                     const Vector3& I_omega_H) noexcept {
+    const std::size_t i = static_cast<std::size_t>(link);
+    if (valid != static_cast<bool>(targetValid_[i])) invalidTargets_ += valid ? -1 : 1;
+    targetValid_[i] = valid;
+    if (!valid) return Status::InvalidTarget;
+    rawR_[i] = I_R_H * links_[i].H_R_R;  // DESIGN §2.1: I_R*_R = I_R_H · H_R_R
+    omegaRaw_[i] = I_omega_H;            // ω* = I_ω_H: a constant right factor keeps world ω
+    targetR_[i] = heading_ * rawR_[i];
+    omegaStar_[i] = heading_ * omegaRaw_[i];
+    return Status::Ok;
+  }
+
+  std::string firstInvalidTarget() const {
+    for (int i = 0; i < linkCount(); ++i)
+      if (!targetValid_[i])
+        return "segment '" + map_.segments[links_[i].segment] + "' of robot link '" +
+               map_.links[i].robotLink + "'";
+    return "base position segment";
+  }
+
+  int headingLink() const {
+    if (map_.headingLink >= 0) return map_.headingLink;
+    for (int i = 0; i < linkCount(); ++i)
+      if (links_[i].body == 0) return i;
+    return -1;
+  }
+
+  void alignHeading() {
+    const int h = headingLink();
+    if (h < 0) return;
+    forwardKinematics(model_, data_, base_, s_);
+    if (model_.floatingBase()) {
+      // The base takes the orientation that puts link h on its target.
+      const Matrix3 base_R_link = base_.R.transpose() * linkOrientation(h);
+      base_.R = orthonormalize(rawR_[h] * base_R_link.transpose());
+      if (options_.basePosition.enabled && haveBasePositionTarget_) base_.p = basePositionTarget_;
+    } else {
+      // The rotation about z closest to R_robot · R*ᵀ turns the human onto the robot.
+      const Matrix3 d = linkOrientation(h) * rawR_[h].transpose();
+      heading_ = axisAngle(Vector3::UnitZ(), std::atan2(d(1, 0) - d(0, 1), d(0, 0) + d(1, 1)));
+      for (std::size_t i = 0; i < links_.size(); ++i) {
+        targetR_[i] = heading_ * rawR_[i];
+        omegaStar_[i] = heading_ * omegaRaw_[i];
+      }
+    }
+  }
+
+  Matrix3 linkOrientation(int link) const {
+    return data_.oMb[links_[link].body].R * links_[link].body_R_frame;
+  }
+
+  /// H = Σ w Jᵀ J + Λ², g = −Σ w Jᵀ y, accumulated over each link's non-zero columns only.
+  void buildCost(double dt) noexcept {
+    Eigen::MatrixXd& H = problem_.H;
+    Eigen::VectorXd& g = problem_.g;
+    H.setZero();
+    g.setZero();
+    const double maxGain = 1.0 / dt;
+    const bool end = options_.timing == TargetTiming::EndOfStep;
+    for (int i = 0; i < linkCount(); ++i) {
+      const ResolvedLink& link = links_[i];
+      if (link.weight == 0.0 || link.depth > activeDepth_) continue;
+      Vector3 E = ErrorMap::error(targetR_[i], linkOrientation(i));
+      const double norm = E.norm();
+      if (norm > errorClip_) E *= errorClip_ / norm;
+      const double K = std::min(link.gain, maxGain);
+      const double c = options_.feedForward * (end ? 1.0 - K * dt : 1.0);
+      const Vector3 y = K * E + c * omegaStar_[i];
+      int k = 0;
+      visitAngularSupport(model_, data_, link.body, [&](int column, const Vector3& axis) {
+        columns_[k] = column;
+        axes_.col(k) = axis;
+        ++k;
+      });
+      for (int a = 0; a < k; ++a) {
+        const Vector3 wa = link.weight * axes_.col(a);
+        g[columns_[a]] -= wa.dot(y);
+        for (int b = 0; b < k; ++b) H(columns_[b], columns_[a]) += wa.dot(axes_.col(b));
+      }
+    }
+    const int base = model_.baseDofs();
+    H.diagonal().head(base).array() += options_.baseRegularization;
+    H.diagonal().tail(model_.variableCount()).array() += options_.regularization;
+    const BasePositionTracking& bp = options_.basePosition;
+    if (bp.enabled && haveBasePositionTarget_) {
+      // ṗ_B = v_B (world-aligned), the first three columns of ν.
+      const double K = std::min(bp.gain, maxGain);
+      const double c = options_.feedForward * (end ? 1.0 - K * dt : 1.0);
+      const Vector3 y = K * (basePositionTarget_ - base_.p) + c * baseVelocityTarget_;
+      for (int k = 0; k < 3; ++k) {
+        H(k, k) += bp.weight;
+        g[k] -= bp.weight * y[k];
+      }
+    }
+  }
+
+  void applyConstraints(double dt) noexcept {
+    problem_.lower.setConstant(-std::numeric_limits<double>::infinity());
+    problem_.upper.setConstant(std::numeric_limits<double>::infinity());
+    const ConstraintContext context{model_, data_, base_, s_, dt};
+    int row = 0;
+    std::apply([&](auto&... c) { ((c.apply(context, problem_, row), row += c.rows()), ...); },
+               constraints_);
+  }
+
+  void integrate(double dt) noexcept {
+    s_ += dt * nu_.tail(model_.variableCount());
+    keepWithinLimits();
+    if (model_.floatingBase()) {
+      base_.p += dt * nu_.head<3>();
+      base_.R = orthonormalize(exp(dt * nu_.segment<3>(3)) * base_.R);
+    }
+  }
+
+  /// The model's limits, then every constraint's own projection (position limits).
+  void keepWithinLimits() noexcept {
+    for (int i = 0; i < model_.variableCount(); ++i) {
+      const JointLimits& l = model_.variable(i).limits;
+      s_[i] = std::min(std::max(s_[i], l.lower), l.upper);
+    }
+    std::apply(
+        [&](const auto&... c) {
+          (
+              [&] {
+                if constexpr (requires { c.project(s_); }) c.project(s_);
+              }(),
+              ...);
+        },
+        constraints_);
+  }
+
+  Status hold(Status status) noexcept {
+    nu_.setZero();
+    status_ = status;
+    return status;
+  }
+
+  Model model_;
+  Data data_;
+  LinkMap map_;
+  Options options_;
+  std::tuple<Constraints...> constraints_;
+  Backend backend_;
+  QpProblem problem_;
+  QpSolution solution_;
+  QpStatus qpStatus_ = QpStatus::Optimal;
+  Status status_ = Status::Ok;
+
+  std::vector<ResolvedLink> links_;
+  Eigen::VectorXd s_, previous_, nu_, errors_;
+  Pose base_;
+  Matrix3 heading_ = Matrix3::Identity();
+  std::vector<Matrix3> rawR_, targetR_;  // I_R_H · H_R_R; heading_ · that
+  std::vector<Vector3> omegaRaw_, omegaStar_;
+  std::vector<char> targetValid_;
+  int invalidTargets_ = 0;
+  Vector3 basePositionTarget_ = Vector3::Zero(), baseVelocityTarget_ = Vector3::Zero();
+  bool haveBasePositionTarget_ = false;
+  int initializationIterations_ = 0;
+  // initialize() caps each link's error: far from the solution, the full errors of distal
+  // links (up to π, wrapping at π) would dominate the least squares and lead Gauss–Newton into
+  // a wrong branch; capped, every link pulls with bounded strength, as in a trust region.
+  double errorClip_ = std::numeric_limits<double>::infinity();
+  int activeDepth_ = std::numeric_limits<int>::max(), maxDepth_ = 0;
+  std::vector<int> columns_;
+  Eigen::Matrix3Xd axes_;
+};
+
+/// The common case: geodesic error, the active-set QP, joint position and velocity limits.
+using DefaultRetargeter = Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits>;
+
+}  // namespace retarget

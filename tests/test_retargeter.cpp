@@ -1,0 +1,447 @@
+// The retargeter (DESIGN §2.3, issue 4). What each test guards:
+//  - self-retargeting: a robot fed its own link orientations recovers its joint trajectory
+//    (catches wrong Jacobian columns, signs, error maps, integration, the heading alignment);
+//  - limits: integrated joints never leave their limits, velocities never exceed theirs, over
+//    long runs with wild targets (catches bound arithmetic and round-off past a limit);
+//  - infeasible postures: the converged posture is a constrained minimum of the weighted
+//    orientation error, checked by finite differences of that error (independent of the QP);
+//  - bad input: NaN, non-unit quaternions, dt ≤ 0 give a status and a held, finite output;
+//  - zero heap allocations in the tick.
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+
+#include "allocation_counter.hpp"
+#include "retarget/constraints/base_velocity_limits.hpp"
+#include "retarget/constraints/linear_joint_coupling.hpp"
+#include "retarget/model/urdf.hpp"
+#include "retarget/qp/damped_least_squares.hpp"
+#include "retarget/retargeting/retargeter.hpp"
+#include "robot_motion.hpp"
+#include "support.hpp"
+
+using namespace retarget;
+
+namespace {
+
+constexpr double kDeg = 180.0 / kPi;
+
+struct Tracking {
+  double rms = 0, max = 0;  // degrees, over joints and frames
+  int worstJoint = -1;
+};
+
+template <class ErrorMap>
+Tracking selfRetarget(const Model& model, double rate, double seconds, std::uint64_t seed) {
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, seed);
+  Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map);
+  rt.initialize(test::selfFrame(model, motion, map, 0.0));
+  const double dt = 1.0 / rate;
+  Tracking out;
+  double sum = 0;
+  long count = 0;
+  auto accumulate = [&](double t) {
+    const Eigen::VectorXd error = (rt.jointPositions() - motion.joints(t)).cwiseAbs() * kDeg;
+    for (int i = 0; i < error.size(); ++i) {
+      sum += error[i] * error[i];
+      ++count;
+      if (error[i] > out.max) {
+        out.max = error[i];
+        out.worstJoint = i;
+      }
+    }
+  };
+  accumulate(0.0);
+  const int frames = static_cast<int>(seconds * rate);
+  for (int k = 1; k <= frames; ++k) {
+    const double t = k * dt;
+    REQUIRE(rt.setTargets(test::selfFrame(model, motion, map, t)) == Status::Ok);
+    REQUIRE(rt.step(dt) == Status::Ok);
+    accumulate(t);
+  }
+  out.rms = std::sqrt(sum / count);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("Self-retargeting recovers the joint trajectory on every robot, all error maps",
+          "[retargeter]") {
+  if (!test::haveSharedData()) WARN("../shared/data is absent: checking the shipped models only");
+  for (const auto& robot : test::allRobots()) {
+    const Model model = loadUrdf(robot.path.string(), robot.base);
+    const Tracking log = selfRetarget<LogMap>(model, 100.0, 3.0, 11);
+    const Tracking skew = selfRetarget<SkewVee>(model, 100.0, 3.0, 11);
+    const Tracking quat = selfRetarget<QuaternionError>(model, 100.0, 3.0, 11);
+    std::printf(
+        "self-retargeting %-9s at 100 Hz, joint error in degrees (rms / max): "
+        "log %.2e / %.2e, skew-vee %.2e / %.2e, quaternion %.2e / %.2e\n",
+        robot.name.c_str(), log.rms, log.max, skew.rms, skew.max, quat.rms, quat.max);
+    CAPTURE(robot.name, log.rms, log.max, skew.rms, skew.max, quat.rms, quat.max);
+    CAPTURE(log.worstJoint < 0 ? "" : model.variable(log.worstJoint).name);
+    CHECK(log.rms < 0.05);
+    CHECK(log.max < 0.5);
+    CHECK(skew.rms < 0.05);
+    CHECK(skew.max < 0.5);
+    CHECK(quat.rms < 0.05);
+    CHECK(quat.max < 0.5);
+  }
+}
+
+namespace {
+
+Model humanoid(Base base = Base::Floating) {
+  return loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), base);
+}
+
+/// A target stream that wanders and jumps: each tick every segment turns by up to 0.3 rad, and
+/// one tick in fifty throws a segment to a uniformly random orientation.
+struct WildTargets {
+  explicit WildTargets(int segments, std::uint64_t seed) : rng(seed), frame(segments) {}
+  const HumanFrame& next() {
+    for (int i = 0; i < frame.segmentCount(); ++i) {
+      Quaternion& q = frame.orientations[i];
+      if (uniformUnit(rng) < 0.02)
+        q = randomQuaternion(rng);
+      else
+        q = Quaternion(exp(0.3 * uniformUnit(rng) * randomUnitVector(rng)) * q.toRotationMatrix())
+                .normalized();
+      frame.angularVelocities[i] = uniformIn(rng, 0.0, 20.0) * randomUnitVector(rng);
+    }
+    return frame;
+  }
+  std::mt19937_64 rng;
+  HumanFrame frame;
+};
+
+}  // namespace
+
+TEST_CASE("Integrated joints never leave their limits and respect velocity limits",
+          "[retargeter]") {
+  std::vector<Model> models = {humanoid(), humanoid(Base::Fixed)};
+  for (const auto& r : test::sharedRobots()) models.push_back(loadUrdf(r.path.string(), r.base));
+  for (const Model& model : models) {
+    CAPTURE(model.name(), model.floatingBase());
+    const LinkMap map = test::selfMap(model);
+    DefaultRetargeter rt(model, map);
+    const Eigen::VectorXd& vmax = rt.constraint<JointVelocityLimits>().limits();
+    WildTargets wild(static_cast<int>(map.segments.size()), 7);
+    rt.initialize(wild.next());
+    std::mt19937_64 rng(3);
+    long violations = 0, speeding = 0, atLimit = 0, notOk = 0;
+    for (int tick = 0; tick < 1500; ++tick) {
+      rt.setTargets(wild.next());
+      const double dt = uniformIn(rng, 0.001, 0.03);
+      const Eigen::VectorXd before = rt.jointPositions();
+      const Status status = rt.step(dt);
+      notOk += status != Status::Ok;
+      const Eigen::VectorXd& s = rt.jointPositions();
+      REQUIRE(s.allFinite());
+      REQUIRE(rt.velocity().allFinite());
+      for (int i = 0; i < model.variableCount(); ++i) {
+        const JointLimits& l = model.variable(i).limits;
+        violations += s[i] < l.lower || s[i] > l.upper;  // exact: no tolerance
+        atLimit += s[i] == l.lower || s[i] == l.upper;
+        speeding += std::abs(s[i] - before[i]) > vmax[i] * dt * (1 + 1e-12);
+      }
+    }
+    CAPTURE(atLimit, notOk);
+    CHECK(violations == 0);
+    CHECK(speeding == 0);
+    // The stream did push joints onto their limits (not on the IIT human, whose placeholder
+    // limits of ±10 rad are out of reach of orientations).
+    if (model.name().find("XSens") == std::string::npos) CHECK(atLimit > 0);
+    CHECK(notOk == 0);
+  }
+}
+
+namespace {
+
+/// ½ Σ w_i |log(R*_i R_i(s)ᵀ)|², the weighted orientation error the step minimises (LogMap).
+double weightedError(const Model& model, const LinkMap& map, const std::vector<Matrix3>& targets,
+                     const Pose& base, const Eigen::VectorXd& s) {
+  Data data(model);
+  forwardKinematics(model, data, base, s);
+  double f = 0;
+  for (std::size_t i = 0; i < map.links.size(); ++i) {
+    const Frame& fr = model.frame(model.frameIndex(map.links[i].robotLink));
+    const Matrix3 R = data.oMb[fr.body].R * fr.body_M_frame.R;
+    f += 0.5 * map.links[i].weight * log(targets[i] * R.transpose()).squaredNorm();
+  }
+  return f;
+}
+
+/// KKT of min f over the joint box, by central differences of f (independent of the QP): free
+/// joints and base rotations have zero slope; a joint at its upper limit a slope ≤ 0, at its
+/// lower ≥ 0. Also asserts that the posture is inside the limits and many joints are at one.
+void checkConstrainedMinimum(const Model& model, const LinkMap& map,
+                             const std::vector<Matrix3>& targets, const Pose& base,
+                             const Eigen::VectorXd& s) {
+  const double h = 1e-6, tolerance = 1e-7;
+  int atLimit = 0;
+  for (int i = 0; i < model.variableCount(); ++i) {
+    const JointLimits& l = model.variable(i).limits;
+    Eigen::VectorXd up = s, down = s;
+    up[i] += h;
+    down[i] -= h;
+    const double slope = (weightedError(model, map, targets, base, up) -
+                          weightedError(model, map, targets, base, down)) /
+                         (2 * h);
+    CAPTURE(model.variable(i).name, s[i], l.lower, l.upper, slope);
+    REQUIRE(s[i] >= l.lower);
+    REQUIRE(s[i] <= l.upper);
+    if (s[i] == l.upper) {
+      ++atLimit;
+      CHECK(slope <= tolerance);
+    } else if (s[i] == l.lower) {
+      ++atLimit;
+      CHECK(slope >= -tolerance);
+    } else {
+      CHECK(std::abs(slope) < tolerance);
+    }
+  }
+  if (model.floatingBase())
+    for (int k = 0; k < 3; ++k) {
+      Pose up = base, down = base;
+      up.R = exp(h * Vector3::Unit(k)) * base.R;
+      down.R = exp(-h * Vector3::Unit(k)) * base.R;
+      const double slope = (weightedError(model, map, targets, up, s) -
+                            weightedError(model, map, targets, down, s)) /
+                           (2 * h);
+      CAPTURE(k, slope);
+      CHECK(std::abs(slope) < tolerance);
+    }
+  CHECK(atLimit >= model.variableCount() / 4);
+}
+
+}  // namespace
+
+TEST_CASE("Postures beyond the limits: the output is the constrained minimum of the error",
+          "[retargeter]") {
+  for (const Base baseMode : {Base::Fixed, Base::Floating}) {
+    const Model model = humanoid(baseMode);
+    const LinkMap map = test::selfMap(model);
+    // A human posture well outside the robot's range: joints at 1.6 × their limits.
+    const test::SmoothMotion motion(model, 5);
+    Eigen::VectorXd beyond = motion.joints(0.0);
+    for (int i = 0; i < beyond.size(); ++i) {
+      const JointLimits& l = model.variable(i).limits;
+      beyond[i] = i % 3 == 0 ? 1.6 * (beyond[i] > 0 ? l.upper : l.lower) : beyond[i];
+    }
+    Data data(model);
+    const Pose humanBase = motion.base(0.0);
+    forwardKinematics(model, data, humanBase, beyond);
+    HumanFrame frame(static_cast<int>(map.segments.size()));
+    std::vector<Matrix3> targets;
+    for (const MappedLink& link : map.links) {
+      const Frame& f = model.frame(model.frameIndex(link.robotLink));
+      targets.push_back(data.oMb[f.body].R * f.body_M_frame.R);
+      frame.orientations[link.segment] = Quaternion(targets.back());
+    }
+
+    // Static optimum: the step iterated to convergence.
+    DefaultRetargeter converged(model, map);
+    converged.initialize(frame);
+    // Streaming: start from a feasible posture, then move onto the infeasible one and hold.
+    DefaultRetargeter streamed(model, map);
+    streamed.initialize(test::selfFrame(model, motion, map, 0.0));
+    for (int tick = 0; tick < 300; ++tick) {
+      streamed.setTargets(frame);
+      REQUIRE(streamed.step(0.01) == Status::Ok);
+    }
+    CAPTURE(baseMode == Base::Floating);
+    checkConstrainedMinimum(model, map, targets, converged.basePose(), converged.jointPositions());
+    // Streaming onto the infeasible posture ends at a constrained minimum too: the tick and
+    // the converged solve agree on what the best reachable posture is.
+    checkConstrainedMinimum(model, map, targets, streamed.basePose(), streamed.jointPositions());
+    std::printf(
+        "infeasible posture (%s base): weighted error converged %.6f, streamed %.6f\n",
+        baseMode == Base::Floating ? "floating" : "fixed",
+        weightedError(model, map, targets, converged.basePose(), converged.jointPositions()),
+        weightedError(model, map, targets, streamed.basePose(), streamed.jointPositions()));
+  }
+}
+
+TEST_CASE("Bad input is rejected with a status and the output held", "[retargeter]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 2);
+  DefaultRetargeter rt(model, map);
+  // Before any target is set, the step refuses.
+  CHECK(rt.step(0.01) == Status::InvalidTarget);
+  rt.initialize(test::selfFrame(model, motion, map, 0.0));
+  HumanFrame good = test::selfFrame(model, motion, map, 0.01);
+  const Eigen::VectorXd held = rt.jointPositions();
+  const Pose heldBase = rt.basePose();
+  auto expectHeld = [&] {
+    CHECK(rt.jointPositions() == held);
+    CHECK(rt.basePose().R == heldBase.R);
+    CHECK(rt.velocity().isZero(0.0));
+  };
+
+  SECTION("dt ≤ 0, NaN or infinite") {
+    for (const double dt : {0.0, -0.01, std::nan(""), std::numeric_limits<double>::infinity()}) {
+      rt.setTargets(good);
+      CHECK(rt.step(dt) == Status::InvalidTimeStep);
+      expectHeld();
+    }
+  }
+  SECTION("non-finite, non-unit and zero quaternions, NaN angular velocity, missing segments") {
+    std::vector<HumanFrame> bad(5, good);
+    bad[0].orientations[3].w() = std::nan("");
+    bad[1].orientations[3].coeffs() *= 2.0;
+    bad[2].orientations[3].coeffs().setZero();
+    bad[3].angularVelocities[3].x() = std::numeric_limits<double>::infinity();
+    bad[4].orientations.resize(2);
+    for (const HumanFrame& frame : bad) {
+      CHECK(rt.setTargets(frame) == Status::InvalidTarget);
+      CHECK(rt.step(0.01) == Status::InvalidTarget);
+      expectHeld();
+    }
+    CHECK(rt.setTarget(0, Matrix3::Constant(0.5), Vector3::Zero()) == Status::InvalidTarget);
+    CHECK(rt.setTarget(99, Matrix3::Identity(), Vector3::Zero()) == Status::InvalidTarget);
+  }
+  // Good data again: tracking resumes at once.
+  CHECK(rt.setTargets(good) == Status::Ok);
+  CHECK(rt.step(0.01) == Status::Ok);
+  CHECK((rt.jointPositions() - motion.joints(0.01)).cwiseAbs().maxCoeff() < 1e-4);
+}
+
+TEST_CASE("Set-up errors name the entry at fault", "[retargeter]") {
+  const Model model = humanoid();
+  LinkMap map;
+  map.add("Pelvis", "root_link");
+  map.add("Head", "no_such_link");
+  CHECK_THROWS_WITH(DefaultRetargeter(model, map),
+                    Catch::Contains("entry 1") && Catch::Contains("no_such_link"));
+  LinkMap twice;
+  twice.add("Pelvis", "root_link");
+  twice.add("Chest", "root_link");
+  CHECK_THROWS_WITH(DefaultRetargeter(model, twice), Catch::Contains("already mapped"));
+  LinkMap skewed;
+  skewed.add("Pelvis", "root_link", Matrix3::Constant(1.0));
+  CHECK_THROWS_WITH(DefaultRetargeter(model, skewed), Catch::Contains("not a rotation"));
+  LinkMap ok;
+  ok.add("Pelvis", "root_link");
+  RetargeterOptions bad;
+  bad.regularization = 0.0;
+  CHECK_THROWS_WITH(DefaultRetargeter(model, ok, bad), Catch::Contains("regularization"));
+  DefaultRetargeter rt(model, ok);
+  CHECK_THROWS_WITH(rt.constraint<JointVelocityLimits>().setLimit("elbow", 1.0),
+                    Catch::Contains("no independent joint 'elbow'"));
+  CHECK_THROWS_WITH(rt.initialize(HumanFrame(0)), Catch::Contains("Pelvis"));
+}
+
+TEST_CASE("Weights enter the QP: the heavier of two conflicting links wins", "[retargeter]") {
+  // l_foot and l_sole are one rigid body: targets 0.4 rad apart cannot both be met. The base
+  // floats, so no joint limit takes part.
+  const Model model = humanoid(Base::Floating);
+  for (const double ratio : {10.0, 0.1}) {
+    LinkMap map;
+    map.add("Foot", "l_foot", Matrix3::Identity(), ratio);
+    map.add("Sole", "l_sole", Matrix3::Identity(), 1.0);
+    DefaultRetargeter rt(model, map);
+    Data data(model);
+    forwardKinematics(model, data, Pose{}, Eigen::VectorXd::Constant(model.variableCount(), 0.1));
+    const Matrix3 foot = data.oMb[model.frame(model.frameIndex("l_foot")).body].R;
+    HumanFrame frame(2);
+    frame.orientations[0] = Quaternion(foot);
+    frame.orientations[1] = Quaternion(exp(Vector3(0.4, 0, 0)) * foot);
+    rt.initialize(frame);
+    const Eigen::VectorXd e = rt.trackingErrors();
+    CAPTURE(ratio, e[0], e[1]);
+    // Weighted least squares on one rotation: errors split in inverse proportion to weight.
+    CHECK(e[0] + e[1] == Approx(0.4).epsilon(1e-3));
+    CHECK(e[1] / e[0] == Approx(ratio).epsilon(1e-2));
+  }
+}
+
+TEST_CASE("Fixed base: the human's heading is turned onto the robot's", "[retargeter]") {
+  const Model model = humanoid(Base::Fixed);
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 4);
+  // The human faces 170° away from the robot: SkewVee alone would hardly pull (sin 170°).
+  const Matrix3 turn = axisAngle(Vector3::UnitZ(), 170.0 / kDeg);
+  HumanFrame frame = test::selfFrame(model, motion, map, 0.0);
+  for (Quaternion& q : frame.orientations) q = Quaternion(turn * q.toRotationMatrix());
+  Retargeter<SkewVee, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map);
+  LinkMap withHeading = map;
+  withHeading.headingLink = 0;  // torso_1: the first body above the fixed root
+  Retargeter<SkewVee, ActiveSet, JointPositionLimits, JointVelocityLimits> aligned(model,
+                                                                                   withHeading);
+  aligned.initialize(frame);
+  CHECK(angleBetween(aligned.headingAlignment(), turn.transpose()) < 0.3);
+  CHECK(aligned.trackingErrors().maxCoeff() < 1e-6);
+}
+
+TEST_CASE("Coupling rows hold after integration", "[retargeter]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  LinearJointCoupling coupling(model);
+  // An iCub-like shoulder row: pitch + roll ≤ 1.2, and roll − yaw ≥ −0.6 (written as ≤).
+  coupling.addRow({{"r_shoulder_pitch", 1.0}, {"r_shoulder_roll", 1.0}}, 1.2);
+  coupling.addRow({{"r_shoulder_roll", -1.0}, {"r_shoulder_yaw", 1.0}}, 0.6);
+  Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, LinearJointCoupling> rt(
+      model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), coupling);
+  WildTargets wild(static_cast<int>(map.segments.size()), 9);
+  rt.initialize(wild.next());
+  const int pitch = model.variableIndex("r_shoulder_pitch");
+  const int roll = model.variableIndex("r_shoulder_roll");
+  const int yaw = model.variableIndex("r_shoulder_yaw");
+  int active = 0;
+  for (int tick = 0; tick < 1000; ++tick) {
+    rt.setTargets(wild.next());
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    const Eigen::VectorXd& s = rt.jointPositions();
+    REQUIRE(s[pitch] + s[roll] <= 1.2 + 1e-9);
+    REQUIRE(-s[roll] + s[yaw] <= 0.6 + 1e-9);
+    active += rt.qpSolution().activeRows[0] || rt.qpSolution().activeRows[1];
+  }
+  CHECK(active > 50);
+}
+
+TEST_CASE("The step allocates nothing", "[retargeter]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  LinearJointCoupling coupling(model);
+  coupling.addRow({{"r_shoulder_pitch", 1.0}, {"r_shoulder_roll", 1.0}}, 1.2);
+  Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, BaseVelocityLimits,
+             LinearJointCoupling>
+      rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model),
+         BaseVelocityLimits(model), coupling);
+  Retargeter<QuaternionError, DampedLeastSquares, JointPositionLimits> dls(model, map);
+  WildTargets wild(static_cast<int>(map.segments.size()), 1);
+  rt.initialize(wild.next());
+  dls.initialize(wild.frame);
+  std::vector<HumanFrame> frames;
+  for (int k = 0; k < 200; ++k) frames.push_back(wild.next());
+  test::AllocationCounter counter;
+  double sum = 0;
+  for (const HumanFrame& frame : frames) {
+    rt.setTargets(frame);
+    rt.step(0.005);
+    sum += rt.trackingErrors().sum();
+    dls.setTargets(frame);
+    dls.step(0.005);
+    rt.step(-1.0);  // rejected input takes the same no-allocation path
+  }
+  CHECK(counter.count() == 0);
+  CHECK(std::isfinite(sum));
+}
+
+TEST_CASE("Damped least squares backend tracks a feasible motion", "[retargeter]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 8);
+  Retargeter<LogMap, DampedLeastSquares, JointPositionLimits, JointVelocityLimits> rt(model, map);
+  rt.initialize(test::selfFrame(model, motion, map, 0.0));
+  double worst = 0;
+  for (int k = 1; k <= 100; ++k) {
+    rt.setTargets(test::selfFrame(model, motion, map, 0.01 * k));
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    worst = std::max(worst, (rt.jointPositions() - motion.joints(0.01 * k)).cwiseAbs().maxCoeff());
+  }
+  CHECK(worst * kDeg < 0.5);
+}
