@@ -4,3 +4,6 @@ target_compile_definitions(retarget_demo PRIVATE RETARGET_MODELS_DIR="${PROJECT_
 
 add_executable(retarget_generate_models generate_models.cpp)
 target_link_libraries(retarget_generate_models PRIVATE retarget::retarget retarget_warnings)
+
+add_executable(retarget_host_loop host_loop.cpp)
+target_link_libraries(retarget_host_loop PRIVATE retarget::retarget retarget_warnings)

@@ -295,7 +295,7 @@
     <origin xyz="0 0 0" rpy="0.2618 0 0"/>
     <parent link="r_shoulder_1"/>
     <child link="r_shoulder_2"/>
-    <axis xyz="1 0 0"/>
+    <axis xyz="-1 0 0"/>
     <limit lower="-0.2" upper="2.8" velocity="10" effort="40"/>
   </joint>
   <joint name="r_shoulder_yaw" type="revolute">
@@ -349,7 +349,7 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <parent link="r_hip_1"/>
     <child link="r_hip_2"/>
-    <axis xyz="1 0 0"/>
+    <axis xyz="-1 0 0"/>
     <limit lower="-0.3" upper="1.4" velocity="8" effort="40"/>
   </joint>
   <joint name="r_hip_yaw" type="revolute">
@@ -396,7 +396,7 @@
     <origin xyz="0 0 0" rpy="-0.2618 0 0"/>
     <parent link="l_shoulder_1"/>
     <child link="l_shoulder_2"/>
-    <axis xyz="-1 0 0"/>
+    <axis xyz="1 0 0"/>
     <limit lower="-0.2" upper="2.8" velocity="10" effort="40"/>
   </joint>
   <joint name="l_shoulder_yaw" type="revolute">
@@ -450,7 +450,7 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <parent link="l_hip_1"/>
     <child link="l_hip_2"/>
-    <axis xyz="-1 0 0"/>
+    <axis xyz="1 0 0"/>
     <limit lower="-0.3" upper="1.4" velocity="8" effort="40"/>
   </joint>
   <joint name="l_hip_yaw" type="revolute">

@@ -4,3 +4,8 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/build.sh"
 "$root/build/examples/retarget_demo" "$@"
+if [ $# -eq 0 ]; then
+  echo
+  echo "== retargeting a procedural person onto the humanoid, 200 Hz (examples/host_loop.cpp) =="
+  "$root/build/examples/retarget_host_loop" 5
+fi

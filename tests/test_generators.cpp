@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "retarget/generators/human.hpp"
+#include "retarget/generators/human_motion.hpp"
 #include "retarget/generators/humanoid.hpp"
 #include "retarget/generators/urdf_writer.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
@@ -155,4 +156,34 @@ TEST_CASE("humanoid: 32 DoF, soles on the ground, left and right mirror", "[gene
       CHECK((l - mirror * r).norm() < 1e-12);
     }
   }
+}
+
+TEST_CASE("Procedural human motion: within the range of motion, ω equals the SO(3) derivative",
+          "[generators]") {
+  // Guards the generator the demo and host loop stream: a sign error in the angular velocities
+  // would feed the retargeter a wrong feed-forward; a joint past its limit an impossible person.
+  ProceduralHumanMotion person;
+  const Model& model = person.model();
+  for (double t = 0.0; t < 10.0; t += 0.37) {
+    Eigen::VectorXd s, rate;
+    person.joints(t, s, rate);
+    for (int i = 0; i < model.variableCount(); ++i) {
+      CHECK(s[i] >= model.variable(i).limits.lower);
+      CHECK(s[i] <= model.variable(i).limits.upper);
+    }
+    const double h = 1e-6;
+    const HumanFrame now = person.frame(t), before = person.frame(t - h),
+                     after = person.frame(t + h);
+    REQUIRE(now.segmentCount() == 23);
+    for (int i = 0; i < now.segmentCount(); ++i) {
+      const Matrix3 Ra = after.orientations[i].toRotationMatrix();
+      const Matrix3 Rb = before.orientations[i].toRotationMatrix();
+      const Vector3 fd = log(Ra * Rb.transpose()) / (2 * h);
+      CAPTURE(t, mvnSegmentNames()[i]);
+      CHECK((now.angularVelocities[i] - fd).norm() < 1e-6);
+    }
+  }
+  const HumanFrame npose = person.calibrationFrame();
+  for (const Quaternion& q : npose.orientations)
+    CHECK(q.angularDistance(Quaternion::Identity()) < 1e-12);
 }

@@ -69,7 +69,9 @@ inline ModelDescription humanoidDescription(const HumanoidParameters& p = {}) {
   for (const bool left : {false, true}) {
     const std::string s = left ? "l_" : "r_";
     const double y = left ? 1.0 : -1.0;
-    // Arm. Flexion is about −y on both sides; abduction and axial rotation mirror.
+    // Arm. Flexion is about −y on both sides; abduction and axial rotation mirror: positive
+    // roll moves the arm away from the body on either side (axis −x on the right, +x on the
+    // left), so that the wide side of the roll range is abduction.
     box(s + "shoulder_1", 0.005, 0.03, 0.03, 0.03, Vector3::Zero());
     box(s + "shoulder_2", 0.005, 0.03, 0.03, 0.03, Vector3::Zero());
     box(s + "upper_arm", 0.03, 0.04, 0.04, upperArm, Vector3(0, 0, -upperArm / 2));
@@ -84,7 +86,7 @@ inline ModelDescription humanoidDescription(const HumanoidParameters& p = {}) {
                    rotated(y * 0.2618, 0, 0, 0, y * shoulderY * h, shoulderZ * h),
                    -Vector3::UnitY(), -0.7, 3.0, arms, effort);
     build.revolute(s + "shoulder_roll", s + "shoulder_1", s + "shoulder_2",
-                   rotated(-y * 0.2618, 0, 0, 0, 0, 0), -y * Vector3::UnitX(), -0.2, 2.8, arms,
+                   rotated(-y * 0.2618, 0, 0, 0, 0, 0), y * Vector3::UnitX(), -0.2, 2.8, arms,
                    effort);
     build.revolute(s + "shoulder_yaw", s + "shoulder_2", s + "upper_arm", Pose::identity(),
                    -y * Vector3::UnitZ(), -1.0, 1.4, arms, effort);
@@ -108,8 +110,8 @@ inline ModelDescription humanoidDescription(const HumanoidParameters& p = {}) {
     build.link(s + "sole");
     build.revolute(s + "hip_pitch", "root_link", s + "hip_1", translation(0, y * hipY * h, 0),
                    -Vector3::UnitY(), -0.6, 2.0, legs, effort);
-    build.revolute(s + "hip_roll", s + "hip_1", s + "hip_2", Pose::identity(),
-                   -y * Vector3::UnitX(), -0.3, 1.4, legs, effort);
+    build.revolute(s + "hip_roll", s + "hip_1", s + "hip_2", Pose::identity(),  // + = abduction
+                   y * Vector3::UnitX(), -0.3, 1.4, legs, effort);
     build.revolute(s + "hip_yaw", s + "hip_2", s + "upper_leg", rotated(0, 0, -y * 0.1, 0, 0, 0),
                    -y * Vector3::UnitZ(), -1.2, 1.2, legs, effort);
     build.revolute(s + "knee", s + "upper_leg", s + "lower_leg",

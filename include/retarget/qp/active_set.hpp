@@ -79,6 +79,7 @@ class ActiveSet {
     dx_.setZero(n_);
     rhsA_.setZero(n_);
     baseA_.setZero(n_);
+    residual_.setZero(n_);
     r_.setZero(q);
     lambda_.setZero(q);
     rowOf_.assign(static_cast<std::size_t>(q), 0);
@@ -159,11 +160,14 @@ class ActiveSet {
     return status;
   }
 
+  /// A sum is finite exactly when every term is finite (NaN and ±∞ propagate), short of
+  /// overflow, which is reported too; one vectorised pass per matrix instead of a test per entry.
   bool inputsFinite(const QpProblem& p) const {
-    return p.H.allFinite() && p.g.allFinite() && !p.lower.hasNaN() && !p.upper.hasNaN() &&
+    const auto finiteSum = [](const auto& m) { return std::isfinite(m.sum()); };
+    return finiteSum(p.H) && finiteSum(p.g) && !p.lower.hasNaN() && !p.upper.hasNaN() &&
            (p.lower.array() < std::numeric_limits<double>::infinity()).all() &&
-           (p.upper.array() > -std::numeric_limits<double>::infinity()).all() && p.A.allFinite() &&
-           p.b.allFinite() && p.C.allFinite() && p.d.allFinite();
+           (p.upper.array() > -std::numeric_limits<double>::infinity()).all() && finiteSum(p.A) &&
+           finiteSum(p.b) && finiteSum(p.C) && finiteSum(p.d);
   }
 
   enum class StartResult { DualFeasible, DualInfeasible, NotPositiveDefinite };
@@ -569,40 +573,41 @@ class ActiveSet {
   /// rounds of iterative refinement: the range-space solve loses accuracy as cond(H) grows
   /// (1e-9 at cond 1e8), the refined one is accurate to round-off in the KKT residual.
   void solveEqualityProblem(const QpProblem& p) {
-    // Right-hand sides with the fixed variables moved over: a = −(g_F + H_FB x_B),
-    // c = b_E − A_EB x_B.
+    residualCurrent_ = false;
+    // Right-hand sides with the fixed variables moved over: a = −(g + H x_B)_F,
+    // c = b_E − A_E x_B, where x_B is x with its free entries zeroed. One dense product with H
+    // (contiguous) is cheaper than gathering H_FB entry by entry.
+    for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] = 0.0;
+    residual_.noalias() = p.H * x_;
     for (int k = 0; k < nF_; ++k) {
       const int f = freeIdx_[k];
-      double h = p.g[f];
-      for (int i = 0; i < n_; ++i)  // H is symmetric: read column f, which is contiguous
-        if (state_[i] != BoundState::Free) h += p.H(i, f) * x_[i];
-      baseA_[k] = -h;
+      baseA_[k] = -(p.g[f] + residual_[f]);
     }
-    for (int e = 0; e < q_; ++e) {
-      const int r = rowOf_[e];
-      double rhs = r < p_ ? p.d[r] : p.b[r - p_];
-      for (int i = 0; i < n_; ++i)
-        if (state_[i] != BoundState::Free) rhs -= rowCoefficient(p, e, i) * x_[i];
-      baseC_[e] = rhs;
-    }
+    for (int e = 0; e < q_; ++e) baseC_[e] = rowRhs(p, e) - rowDot(p, e, x_);
     rhsA_.head(nF_) = baseA_.head(nF_);
     rhsC_.head(q_) = baseC_.head(q_);
     solveKkt();
     for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] = dx_[k];
     lambda_.head(q_) = dl_.head(q_);
+    // Refine while the KKT residual is above round-off (on well-conditioned problems, the
+    // usual case in the retargeter, the first check ends it).
+    // (lpNorm<Infinity> is 0 on an empty block, where maxCoeff is undefined.)
+    const double floor = 1e-14 * (1.0 + baseA_.head(nF_).lpNorm<Eigen::Infinity>() +
+                                  baseC_.head(q_).lpNorm<Eigen::Infinity>());
     for (int round = 0; round < 2; ++round) {
-      // Residuals of the KKT system at the current (x_F, λ).
+      stationarityResidual(p);
+      double worst = 0.0;
       for (int k = 0; k < nF_; ++k) {
-        const int f = freeIdx_[k];
-        double r = baseA_[k];
-        for (int c = 0; c < nF_; ++c) r -= p.H(freeIdx_[c], f) * x_[freeIdx_[c]];
-        for (int e = 0; e < q_; ++e) r -= rowCoefficient(p, e, f) * lambda_[e];
-        rhsA_[k] = r;
+        rhsA_[k] = -residual_[freeIdx_[k]];
+        worst = std::max(worst, std::abs(rhsA_[k]));
       }
       for (int e = 0; e < q_; ++e) {
-        double r = baseC_[e];
-        for (int k = 0; k < nF_; ++k) r -= rowCoefficient(p, e, freeIdx_[k]) * x_[freeIdx_[k]];
-        rhsC_[e] = r;
+        rhsC_[e] = rowRhs(p, e) - rowDot(p, e, x_);
+        worst = std::max(worst, std::abs(rhsC_[e]));
+      }
+      if (worst <= floor) {
+        residualCurrent_ = true;  // residual_ is that of the final (x, λ)
+        return;
       }
       solveKkt();
       for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] += dx_[k];
@@ -610,16 +615,36 @@ class ActiveSet {
     }
   }
 
+  /// residual_ = H x + g + A_Eᵀ λ (the stationarity residual before the bound multipliers).
+  void stationarityResidual(const QpProblem& p) {
+    residual_.noalias() = p.H * x_;
+    residual_ += p.g;
+    for (int e = 0; e < q_; ++e) {
+      const int r = rowOf_[e];
+      if (r < p_)
+        residual_.noalias() += lambda_[e] * p.C.row(r).transpose();
+      else
+        residual_.noalias() += lambda_[e] * p.A.row(r - p_).transpose();
+    }
+  }
+
+  double rowRhs(const QpProblem& p, int e) const {
+    const int r = rowOf_[e];
+    return r < p_ ? p.d[r] : p.b[r - p_];
+  }
+  double rowDot(const QpProblem& p, int e, const Eigen::VectorXd& x) const {
+    const int r = rowOf_[e];
+    return r < p_ ? p.C.row(r).dot(x) : p.A.row(r - p_).dot(x);
+  }
+
   /// ν_i = −σ_i (H x + g + A_Eᵀ λ)_i for each fixed variable.
   void computeBoundMultipliers(const QpProblem& p) {
+    if (!residualCurrent_) stationarityResidual(p);
     for (int i = 0; i < n_; ++i) {
-      if (state_[i] == BoundState::Free) {
+      if (state_[i] == BoundState::Free)
         nu_[i] = 0.0;
-        continue;
-      }
-      double g = p.g[i] + p.H.row(i).dot(x_);
-      for (int e = 0; e < q_; ++e) g += rowCoefficient(p, e, i) * lambda_[e];
-      nu_[i] = state_[i] == BoundState::Fixed ? -g : -boundSign(i) * g;
+      else
+        nu_[i] = state_[i] == BoundState::Fixed ? -residual_[i] : -boundSign(i) * residual_[i];
     }
   }
 
@@ -670,6 +695,8 @@ class ActiveSet {
   Eigen::MatrixXd L_, W_, Q_, R_;
   Eigen::VectorXd x_, nu_, v_, w_, z_, rho_, tmp_, u_, r_, lambda_, invNorm_;
   Eigen::VectorXd rhsA_, rhsC_, baseA_, baseC_, dx_, dl_;  // KKT solves and refinement
+  Eigen::VectorXd residual_;
+  bool residualCurrent_ = false;  // residual_ matches the current x_ and λ
   std::vector<int> rowOf_, freeIdx_, pos_;
   std::vector<BoundState> state_, warmState_;
   std::vector<char> inE_, warmRow_;

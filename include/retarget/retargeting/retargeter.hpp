@@ -188,7 +188,7 @@ class Retargeter {
         status = step(1.0);  // dt only scales ν here; 1 s lets velocity limits pass big moves
         ++initializationIterations_;
         if (failed(status)) break;
-        double change = (s_ - previous_).cwiseAbs().maxCoeff();
+        double change = (s_ - previous_).lpNorm<Eigen::Infinity>();  // 0 without joints
         if (model_.floatingBase())
           change = std::max({change, (base_.p - previousBase.p).cwiseAbs().maxCoeff(),
                              (base_.R - previousBase.R).cwiseAbs().maxCoeff()});
@@ -419,9 +419,8 @@ class Retargeter {
     problem_.resize(nv, rows, 0);
     solution_.resize(nv, rows, 0);
     backend_.reserve(nv, rows, 0);
-    const int support = model_.baseDofs() + model_.bodyCount();
-    columns_.assign(static_cast<std::size_t>(support), 0);
-    axes_.setZero(3, support);
+    subtreeWeight_.setZero(model_.bodyCount());
+    subtreeTarget_.setZero(3, model_.bodyCount());
     s_.setZero(model_.variableCount());
     previous_ = s_;
     nu_.setZero(nv);
@@ -487,12 +486,19 @@ class Retargeter {
     return data_.oMb[links_[link].body].R * links_[link].body_R_frame;
   }
 
-  /// H = Σ w Jᵀ J + Λ², g = −Σ w Jᵀ y, accumulated over each link's non-zero columns only.
+  /// H = Σ w Jᵀ J + Λ², g = −Σ w Jᵀ y, with the tree's structure (DESIGN §3): the angular
+  /// Jacobian column of joint a is its world axis a_a for every link below it, so
+  ///   H_ab = W_b (a_a · a_b)  for a an ancestor of b (or a = b),   g_a = −a_a · Y_a,
+  /// where W_b and Y_b sum w_i and w_i y_i over the mapped links in the subtree of body b. One
+  /// backward pass builds W and Y; H then costs one dot product per (joint, ancestor) pair,
+  /// instead of one per pair of columns of every link.
   void buildCost(double dt) noexcept {
     Eigen::MatrixXd& H = problem_.H;
     Eigen::VectorXd& g = problem_.g;
     H.setZero();
     g.setZero();
+    subtreeWeight_.setZero();
+    subtreeTarget_.setZero();
     const double maxGain = 1.0 / dt;
     const bool end = options_.timing == TargetTiming::EndOfStep;
     for (int i = 0; i < linkCount(); ++i) {
@@ -503,19 +509,42 @@ class Retargeter {
       if (norm > errorClip_) E *= errorClip_ / norm;
       const double K = std::min(link.gain, maxGain);
       const double c = options_.feedForward * (end ? 1.0 - K * dt : 1.0);
-      const Vector3 y = K * E + c * omegaStar_[i];
-      int k = 0;
-      visitAngularSupport(model_, data_, link.body, [&](int column, const Vector3& axis) {
-        columns_[k] = column;
-        axes_.col(k) = axis;
-        ++k;
-      });
-      for (int a = 0; a < k; ++a) {
-        const Vector3 wa = link.weight * axes_.col(a);
-        g[columns_[a]] -= wa.dot(y);
-        for (int b = 0; b < k; ++b) H(columns_[b], columns_[a]) += wa.dot(axes_.col(b));
-      }
+      subtreeWeight_[link.body] += link.weight;
+      subtreeTarget_.col(link.body) += link.weight * (K * E + c * omegaStar_[i]);
     }
+    for (int b = model_.bodyCount() - 1; b > 0; --b) {
+      const int parent = model_.body(b).parent;
+      subtreeWeight_[parent] += subtreeWeight_[b];
+      subtreeTarget_.col(parent) += subtreeTarget_.col(b);
+    }
+    const bool floating = model_.floatingBase();
+    for (int b = 1; b < model_.bodyCount(); ++b) {
+      const Body& body = model_.body(b);
+      const double W = subtreeWeight_[b];
+      if (W == 0.0 || body.type == JointType::Prismatic) continue;
+      const int cb = model_.column(body.variable);
+      const Vector3 ab = body.multiplier * data_.axis[b];
+      g[cb] -= ab.dot(subtreeTarget_.col(b));
+      H(cb, cb) += W * ab.squaredNorm();
+      for (int a = body.parent; a > 0; a = model_.body(a).parent) {
+        const Body& ancestor = model_.body(a);
+        if (ancestor.type == JointType::Prismatic) continue;
+        const int ca = model_.column(ancestor.variable);
+        const double h = W * ab.dot(ancestor.multiplier * data_.axis[a]);
+        H(ca, cb) += h;
+        H(cb, ca) += h;
+      }
+      if (floating)  // the base's angular columns are e_k for every link
+        for (int k = 0; k < 3; ++k) {
+          H(3 + k, cb) += W * ab[k];
+          H(cb, 3 + k) += W * ab[k];
+        }
+    }
+    if (floating)
+      for (int k = 0; k < 3; ++k) {
+        H(3 + k, 3 + k) += subtreeWeight_[0];
+        g[3 + k] -= subtreeTarget_(k, 0);
+      }
     const int base = model_.baseDofs();
     H.diagonal().head(base).array() += options_.baseRegularization;
     H.diagonal().tail(model_.variableCount()).array() += options_.regularization;
@@ -600,8 +629,8 @@ class Retargeter {
   // a wrong branch; capped, every link pulls with bounded strength, as in a trust region.
   double errorClip_ = std::numeric_limits<double>::infinity();
   int activeDepth_ = std::numeric_limits<int>::max(), maxDepth_ = 0;
-  std::vector<int> columns_;
-  Eigen::Matrix3Xd axes_;
+  Eigen::VectorXd subtreeWeight_;   // W_b: Σ w_i over the mapped links below body b
+  Eigen::Matrix3Xd subtreeTarget_;  // Y_b: Σ w_i y_i over the same links
 };
 
 /// The common case: geodesic error, the active-set QP, joint position and velocity limits.
