@@ -68,7 +68,7 @@ void stepBenchmark(benchmark::State& state, const Robot& robot) {
   Retargeter<ErrorMap, Backend, JointPositionLimits, JointVelocityLimits> rt(model, map);
   rt.initialize(stream.front());
   std::size_t tick = 0;
-  double activeBounds = 0, iterations = 0, ticks = 0, failures = 0;
+  double activeBounds = 0, iterations = 0, ticks = 0, failures = 0, restarts = 0;
   timePerCall(state, [&] {
     rt.setTargets(stream[tick++ % stream.size()]);
     const Status status = rt.step(kDt);
@@ -81,6 +81,7 @@ void stepBenchmark(benchmark::State& state, const Robot& robot) {
     rt.step(kDt);
     for (const BoundState b : rt.qpSolution().bounds) activeBounds += b != BoundState::Free;
     iterations += rt.qpSolution().iterations;
+    if constexpr (requires { rt.backend().starts(); }) restarts += rt.backend().starts() - 1;
     ticks += 1;
   }
   state.counters["nv"] = model.nv();
@@ -88,6 +89,7 @@ void stepBenchmark(benchmark::State& state, const Robot& robot) {
   state.counters["active_bounds"] = activeBounds / ticks;
   state.counters["qp_iterations"] = iterations / ticks;
   state.counters["not_ok"] = failures;
+  state.counters["qp_restarts"] = restarts / ticks;  // extra factorisations per tick
 }
 
 template <class ErrorMap, class Backend>

@@ -47,3 +47,12 @@ add_test(NAME install.consumer_builds_against_installed_package
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
     -DMODEL=${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+
+# A backend that ignores rows with a constraint that writes them must fail to compile, with a
+# sentence (DESIGN §3 / STYLE: "an impossible combination fails at compile time").
+add_executable(retarget_compile_fail_rows EXCLUDE_FROM_ALL compile_fail/rows_without_inequalities.cpp)
+target_link_libraries(retarget_compile_fail_rows PRIVATE retarget::retarget)
+add_test(NAME compile_fail.rows_without_inequalities
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target retarget_compile_fail_rows)
+set_tests_properties(compile_fail.rows_without_inequalities PROPERTIES
+  PASS_REGULAR_EXPRESSION "this QP backend ignores general rows")

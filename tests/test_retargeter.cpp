@@ -489,3 +489,38 @@ TEST_CASE("The tree-sparse normal matrix equals the dense Σ w JᵀJ + λI", "[r
     CHECK((rt.qpProblem().g - g).cwiseAbs().maxCoeff() < 1e-9 * (1 + g.cwiseAbs().maxCoeff()));
   }
 }
+
+TEST_CASE("Floating base: the base follows its segment's position when asked", "[retargeter]") {
+  // Guards the base-position term (its columns, sign and gain) and the initial placement.
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);  // segment 0 is the root link
+  const test::SmoothMotion motion(model, 31);
+  RetargeterOptions options;
+  options.basePosition.enabled = true;
+  options.basePosition.segment = 0;
+  options.basePosition.scale = 0.5;  // a robot half the person's size
+  options.basePosition.offset = Vector3(0.1, 0, 0);
+  DefaultRetargeter rt(model, map, options);
+  rt.initialize(test::selfFrame(model, motion, map, 0.0));
+  double worst = 0;
+  for (int k = 1; k <= 200; ++k) {
+    const double t = 0.01 * k;
+    REQUIRE(rt.setTargets(test::selfFrame(model, motion, map, t)) == Status::Ok);
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    const Vector3 expected = 0.5 * motion.base(t).p + Vector3(0.1, 0, 0);
+    worst = std::max(worst, (rt.basePose().p - expected).norm());
+  }
+  // Not exact: the base regulariser (1e-4 against weight 1) takes a 1e-4 share of each step's
+  // correction, made up on the next tick.
+  CHECK(worst < 1e-5);
+  // Without the option the base does not translate at all (orientations say nothing of it).
+  DefaultRetargeter still(model, map);
+  still.initialize(test::selfFrame(model, motion, map, 0.0));
+  still.setTargets(test::selfFrame(model, motion, map, 0.01));
+  still.step(0.01);
+  CHECK(still.basePose().p.norm() < 1e-12);
+  // Frames without positions are rejected when the base must follow one.
+  HumanFrame noPositions = test::selfFrame(model, motion, map, 0.02);
+  noPositions.positions.clear();
+  CHECK(rt.setTargets(noPositions) == Status::InvalidTarget);
+}

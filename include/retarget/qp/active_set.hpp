@@ -96,6 +96,12 @@ class ActiveSet {
   /// Forgets the previous active set: the next solve starts cold.
   void resetWarmStart() { haveWarm_ = false; }
 
+  /// Factorisations from scratch in the last solve: 1 when the warm start held (or a cold
+  /// solve), 2–3 when the previous active set had to be pruned or dropped.
+  int starts() const { return starts_; }
+  /// Constraints of the warm working set dropped (by factor updates) in the last solve.
+  int prunes() const { return prunes_; }
+
   QpStatus solve(const QpProblem& problem, QpSolution& solution) noexcept {
     const QpStatus status = solveImpl(problem, solution);
     solution.status = status;
@@ -113,6 +119,8 @@ class ActiveSet {
   // ---------------------------------------------------------------- set-up and entry
   QpStatus solveImpl(const QpProblem& p, QpSolution& s) noexcept {
     iterations_ = 0;
+    starts_ = 0;
+    prunes_ = 0;
     // A problem of another size than reserved re-reserves: that allocates, as set-up work does.
     if (p.variables() != n_ || p.inequalities() != m_ || p.equalities() != p_)
       reserve(p.variables(), p.inequalities(), p.equalities());
@@ -176,6 +184,7 @@ class ActiveSet {
   /// equality rows; warm: also the previous active bounds and rows), factors H_FF and solves the
   /// equality-constrained problem on it.
   StartResult start(const QpProblem& p, bool warm, bool ignoreRows) {
+    ++starts_;
     nF_ = 0;
     for (int i = 0; i < n_; ++i) {
       BoundState st = BoundState::Free;
@@ -206,12 +215,37 @@ class ActiveSet {
     solveEqualityProblem(p);
     computeBoundMultipliers(p);
     if (!warm) return StartResult::DualFeasible;
-    const double tol = -1e-12 * (1.0 + lambdaScale());
-    for (int e = 0; e < q_; ++e)
-      if (rowOf_[e] >= p_ && lambda_[e] < tol) return StartResult::DualInfeasible;
-    for (int i = 0; i < n_; ++i)
-      if ((state_[i] == BoundState::Lower || state_[i] == BoundState::Upper) && nu_[i] < tol)
-        return StartResult::DualInfeasible;
+    // Prune the warm working set to a dual-feasible one: drop the most negative multiplier
+    // through a factor update (a freed variable is one forward substitution, a removed row a QR
+    // rebuild) and re-solve on the same factors, until none is negative. Each round is O(n²),
+    // where refactoring from scratch would be O(n³).
+    const int maxRounds = q_ + n_;
+    for (int round = 0; round <= maxRounds; ++round) {
+      const double tol = -1e-12 * (1.0 + lambdaScale());
+      double worst = tol;
+      int row = -1, variable = -1;
+      for (int e = 0; e < q_; ++e)
+        if (rowOf_[e] >= p_ && lambda_[e] < worst) {
+          worst = lambda_[e];
+          row = e;
+          variable = -1;
+        }
+      for (int i = 0; i < n_; ++i)
+        if ((state_[i] == BoundState::Lower || state_[i] == BoundState::Upper) && nu_[i] < worst) {
+          worst = nu_[i];
+          variable = i;
+          row = -1;
+        }
+      if (row < 0 && variable < 0) break;
+      if (round == maxRounds) return StartResult::DualInfeasible;
+      ++prunes_;
+      if (row >= 0)
+        removeRow(row);
+      else if (!freeVariable(p, variable))
+        return StartResult::NotPositiveDefinite;
+      solveEqualityProblem(p);
+      computeBoundMultipliers(p);
+    }
     for (int e = 0; e < q_; ++e)
       if (rowOf_[e] >= p_) lambda_[e] = std::max(lambda_[e], 0.0);
     for (int i = 0; i < n_; ++i)
@@ -689,7 +723,7 @@ class ActiveSet {
     return status;
   }
 
-  int n_ = 0, m_ = 0, p_ = 0;
+  int n_ = 0, m_ = 0, p_ = 0, starts_ = 0, prunes_ = 0;
   int nF_ = 0, q_ = 0;
   int iterations_ = 0, maxIterations_ = 0;
   Eigen::MatrixXd L_, W_, Q_, R_;

@@ -321,6 +321,7 @@ class Retargeter {
   QpStatus qpStatus() const { return qpStatus_; }
   const QpSolution& qpSolution() const { return solution_; }
   const QpProblem& qpProblem() const { return problem_; }
+  const Backend& backend() const { return backend_; }
 
   /// R*_i: the desired world orientation of mapped link i (heading alignment included).
   const Matrix3& targetOrientation(int link) const { return targetR_[link]; }
