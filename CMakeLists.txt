@@ -32,6 +32,12 @@ add_library(retarget::urdf ALIAS retarget_urdf)
 set_target_properties(retarget_urdf PROPERTIES EXPORT_NAME urdf)
 target_link_libraries(retarget_urdf INTERFACE retarget urdfdom::urdfdom_model tinyxml2::tinyxml2)
 
+# --- retarget::io: motion readers (MVNX with tinyxml2, BVH) and, later, mapping files.
+add_library(retarget_io INTERFACE)
+add_library(retarget::io ALIAS retarget_io)
+set_target_properties(retarget_io PROPERTIES EXPORT_NAME io)
+target_link_libraries(retarget_io INTERFACE retarget tinyxml2::tinyxml2)
+
 # Warnings for everything this project compiles (not propagated to consumers).
 add_library(retarget_warnings INTERFACE)
 target_compile_options(retarget_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -50,7 +56,7 @@ endif()
 # --- Install: headers, targets, retargetConfig.cmake for find_package(retarget CONFIG).
 include(CMakePackageConfigHelpers)
 install(DIRECTORY include/retarget DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS retarget retarget_urdf EXPORT retargetTargets)
+install(TARGETS retarget retarget_urdf retarget_io EXPORT retargetTargets)
 install(EXPORT retargetTargets NAMESPACE retarget:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/retarget)
 configure_package_config_file(cmake/retargetConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/retargetConfig.cmake

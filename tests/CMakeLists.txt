@@ -14,8 +14,9 @@ add_executable(retarget_tests
   test_generators.cpp
   test_qp.cpp
   test_retargeter.cpp
+  test_io.cpp
   allocation_counter.cpp)
-target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget_warnings Catch2::Catch2
+target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})
 target_include_directories(retarget_tests PRIVATE ${KDL_PARSER_INCLUDE_DIR})
 target_compile_definitions(retarget_tests PRIVATE
@@ -36,7 +37,7 @@ foreach(header IN LISTS public_headers)
   list(APPEND header_units ${CMAKE_CURRENT_BINARY_DIR}/headers/${unit}.cpp)
 endforeach()
 add_library(retarget_header_check OBJECT ${header_units})
-target_link_libraries(retarget_header_check PRIVATE retarget::urdf retarget_warnings)
+target_link_libraries(retarget_header_check PRIVATE retarget::urdf retarget::io retarget_warnings)
 
 # find_package(retarget) from an install: install into a scratch prefix, then configure, build
 # and run a consumer project against it.

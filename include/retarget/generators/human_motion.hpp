@@ -20,34 +20,6 @@
 
 namespace retarget {
 
-/// The 23 segments of Xsens MVN, the canonical segment names of this library.
-inline const std::vector<std::string>& mvnSegmentNames() {
-  static const std::vector<std::string> names = {"Pelvis",
-                                                 "L5",
-                                                 "L3",
-                                                 "T12",
-                                                 "T8",
-                                                 "Neck",
-                                                 "Head",
-                                                 "RightShoulder",
-                                                 "RightUpperArm",
-                                                 "RightForeArm",
-                                                 "RightHand",
-                                                 "LeftShoulder",
-                                                 "LeftUpperArm",
-                                                 "LeftForeArm",
-                                                 "LeftHand",
-                                                 "RightUpperLeg",
-                                                 "RightLowerLeg",
-                                                 "RightFoot",
-                                                 "RightToe",
-                                                 "LeftUpperLeg",
-                                                 "LeftLowerLeg",
-                                                 "LeftFoot",
-                                                 "LeftToe"};
-  return names;
-}
-
 class ProceduralHumanMotion {
  public:
   explicit ProceduralHumanMotion(const HumanParameters& parameters = {})

@@ -1,0 +1,49 @@
+#pragma once
+// A human motion in memory: what every motion reader produces (MVNX, BVH) and what the
+// retargeter consumes frame by frame. Segments are named; when a reader recognises the input's
+// skeleton convention, the segments it knows carry the canonical Xsens names
+// (mvnSegmentNames(): Pelvis, T8, Head, RightUpperArm, ...), so that a robot's mapping is
+// written once for every input.
+
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "retarget/core/error.hpp"
+#include "retarget/retargeting/human_frame.hpp"
+
+namespace retarget {
+
+struct Motion {
+  std::string source;                 // the file it was read from (for messages)
+  std::string format;                 // e.g. "MVNX 4", "BVH (CMU MotionBuilder-friendly)"
+  double frameRate = 0.0;             // Hz
+  std::vector<std::string> segments;  // HumanFrame segment i is segments[i]
+  std::vector<HumanFrame> frames;     // the recording; time in seconds from its first frame
+  /// Named calibration poses kept apart from the recording (MVNX: identity, tpose, tpose-isb,
+  /// npose; BVH: rest, the skeleton with every rotation zero).
+  std::vector<std::pair<std::string, HumanFrame>> calibrationFrames;
+  /// MVNX footContacts per frame when the file has them (LeftHeel, LeftToe, RightHeel,
+  /// RightToe), else empty.
+  std::vector<std::array<bool, 4>> footContacts;
+
+  int segmentCount() const { return static_cast<int>(segments.size()); }
+  int findSegment(const std::string& name) const {
+    for (int i = 0; i < segmentCount(); ++i)
+      if (segments[i] == name) return i;
+    return -1;
+  }
+  int segmentIndex(const std::string& name) const {
+    const int i = findSegment(name);
+    if (i < 0) throw Error(source + ": the motion has no segment named '" + name + "'");
+    return i;
+  }
+  const HumanFrame* findCalibrationFrame(const std::string& name) const {
+    for (const auto& [label, frame] : calibrationFrames)
+      if (label == name) return &frame;
+    return nullptr;
+  }
+};
+
+}  // namespace retarget
