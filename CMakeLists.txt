@@ -32,15 +32,26 @@ add_library(retarget::urdf ALIAS retarget_urdf)
 set_target_properties(retarget_urdf PROPERTIES EXPORT_NAME urdf)
 target_link_libraries(retarget_urdf INTERFACE retarget urdfdom::urdfdom_model tinyxml2::tinyxml2)
 
-# --- retarget::io: motion readers (MVNX with tinyxml2, BVH) and, later, mapping files.
+# --- retarget::io: motion readers (MVNX with tinyxml2, BVH) and mapping files (yaml-cpp).
+find_package(yaml-cpp REQUIRED)
 add_library(retarget_io INTERFACE)
 add_library(retarget::io ALIAS retarget_io)
 set_target_properties(retarget_io PROPERTIES EXPORT_NAME io)
-target_link_libraries(retarget_io INTERFACE retarget tinyxml2::tinyxml2)
+target_link_libraries(retarget_io INTERFACE retarget tinyxml2::tinyxml2 yaml-cpp)
 
 # Warnings for everything this project compiles (not propagated to consumers).
 add_library(retarget_warnings INTERFACE)
 target_compile_options(retarget_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+# The `retarget` command (built by default, installed with the package).
+option(RETARGET_BUILD_TOOLS "Build the retarget command" ON)
+if(RETARGET_BUILD_TOOLS)
+  add_executable(retarget_cli tools/retarget.cpp)
+  set_target_properties(retarget_cli PROPERTIES OUTPUT_NAME retarget)
+  target_link_libraries(retarget_cli PRIVATE retarget_urdf retarget_io retarget_warnings)
+  target_compile_definitions(retarget_cli PRIVATE RETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  install(TARGETS retarget_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 
 if(RETARGET_BUILD_EXAMPLES)
   add_subdirectory(examples)
@@ -67,3 +78,4 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/retargetConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/retargetConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/retarget)
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget/models)
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget/configs)

@@ -2,7 +2,8 @@
 # Installs the Debian packages the build needs, if any is missing (apt-get, nothing else).
 set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config libeigen3-dev liburdfdom-dev libtinyxml2-dev
-          catch2 librapidcheck-dev liborocos-kdl-dev libkdl-parser-dev libbenchmark-dev)
+          libyaml-cpp-dev catch2 librapidcheck-dev liborocos-kdl-dev libkdl-parser-dev
+          libbenchmark-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -15,6 +15,7 @@ add_executable(retarget_tests
   test_qp.cpp
   test_retargeter.cpp
   test_io.cpp
+  test_mapping.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})
@@ -57,3 +58,16 @@ add_test(NAME compile_fail.rows_without_inequalities
   COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target retarget_compile_fail_rows)
 set_tests_properties(compile_fail.rows_without_inequalities PROPERTIES
   PASS_REGULAR_EXPRESSION "this QP backend ignores general rows")
+
+# The command: the demo runs end to end; bad input exits non-zero with a one-line reason.
+if(TARGET retarget_cli)
+  add_test(NAME cli.demo COMMAND retarget_cli demo --out ${CMAKE_CURRENT_BINARY_DIR}/demo.csv)
+  set_tests_properties(cli.demo PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*demo.csv")
+  add_test(NAME cli.info COMMAND retarget_cli info ${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf)
+  set_tests_properties(cli.info PROPERTIES PASS_REGULAR_EXPRESSION "32 independent joints")
+  add_test(NAME cli.bad_motion COMMAND retarget_cli run
+    --robot ${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf
+    --map ${PROJECT_SOURCE_DIR}/configs/retarget_humanoid.yaml
+    --motion ${CMAKE_CURRENT_BINARY_DIR}/missing.mvnx --out ${CMAKE_CURRENT_BINARY_DIR}/never.csv)
+  set_tests_properties(cli.bad_motion PROPERTIES WILL_FAIL TRUE)
+endif()

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "retarget/generators/human.hpp"
+#include "retarget/io/motion.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
 #include "retarget/kinematics/jacobian.hpp"
 #include "retarget/model/build_model.hpp"
@@ -93,6 +94,19 @@ class ProceduralHumanMotion {
     HumanFrame out;
     frame(t, out);
     return out;
+  }
+
+  /// A recording of `seconds` at `rate` Hz, with the N-pose as calibration frame "npose".
+  Motion record(double seconds, double rate) {
+    Motion m;
+    m.source = "<procedural human>";
+    m.format = "procedural";
+    m.frameRate = rate;
+    m.segments = mvnSegmentNames();
+    m.calibrationFrames.emplace_back("npose", calibrationFrame());
+    const int frames = static_cast<int>(seconds * rate) + 1;
+    for (int k = 0; k < frames; ++k) m.frames.push_back(frame(k / rate));
+    return m;
   }
 
  private:

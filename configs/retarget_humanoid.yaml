@@ -1,0 +1,21 @@
+# The project's generated humanoid (models/retarget_humanoid.urdf), from Xsens MVN segments.
+# Rotations come from calibration: in MVN's N-pose the person stands with the arms along the
+# body, as the humanoid does at zero.
+floating_base: true
+base: {human: Pelvis, robot: root_link}
+links:
+  - {human: T8, robot: chest}
+  - {human: Head, robot: head}
+  - {human: RightUpperArm, robot: r_upper_arm}
+  - {human: RightForeArm, robot: r_forearm}
+  - {human: RightHand, robot: r_hand}
+  - {human: LeftUpperArm, robot: l_upper_arm}
+  - {human: LeftForeArm, robot: l_forearm}
+  - {human: LeftHand, robot: l_hand}
+  - {human: RightUpperLeg, robot: r_upper_leg}
+  - {human: RightLowerLeg, robot: r_lower_leg}
+  - {human: RightFoot, robot: r_foot}
+  - {human: LeftUpperLeg, robot: l_upper_leg}
+  - {human: LeftLowerLeg, robot: l_lower_leg}
+  - {human: LeftFoot, robot: l_foot}
+calibration: {frame: npose}

@@ -1,0 +1,343 @@
+#pragma once
+// Mapping files (YAML, yaml-cpp): which robot link follows which human segment, and how.
+//
+//   floating_base: true            # false for a fixed-base robot such as Baxter
+//   base: {human: Pelvis, robot: root_link}     # omitted when floating_base is false
+//   links:
+//     - {human: T8, robot: chest, rotation: {quaternion: [1, 0, 0, 0]}}   # H_R_R, w x y z
+//     - {human: Head, robot: head, rotation: {rpy: [0, 0, 1.5708]}}
+//     - {human: RightUpperArm, robot: r_upper_arm, weight: 2, gain: 50}
+//   calibration:                   # for links without a rotation
+//     frame: npose                 # a named calibration frame, or an index into the recording
+//     window: 1                    # frames averaged from there (default 1, or 5 for an index)
+//     joints: {r_elbow: 0.3}       # the robot's joint values in that pose (default 0)
+//   joints:                        # overrides of the URDF's limits
+//     r_elbow: {lower: 0.1, upper: 1.5, velocity: 3.0}
+//   regularization: 1.0e-4
+//
+// Unknown keys, duplicate entries and bad values are errors naming the file, the line and the
+// key; unknown robot links and human segments are reported when the map is resolved against a
+// robot and a motion (resolveMapping).
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "retarget/core/error.hpp"
+#include "retarget/io/motion.hpp"
+#include "retarget/kinematics/forward_kinematics.hpp"
+#include "retarget/retargeting/link_map.hpp"
+
+namespace retarget {
+
+struct MappingFile {
+  struct Link {
+    std::string human, robot;
+    std::optional<Matrix3> rotation;  // H_R_R when given; else found by calibration
+    double weight = 1.0, gain = kDeadbeatGain;
+    int line = 0;
+  };
+  struct JointOverride {
+    std::optional<double> lower, upper, velocity;
+    int line = 0;
+  };
+  std::string source;
+  bool floatingBase = true;
+  int baseLink = -1;  // index in links of the `base` entry (floating base only)
+  std::vector<Link> links;
+  std::string calibrationFrame;  // a named frame ...
+  int calibrationIndex = -1;     // ... or an index into the recording
+  int calibrationWindow = 0;     // 0: default
+  std::map<std::string, double> calibrationJoints;
+  std::map<std::string, JointOverride> joints;
+  std::optional<double> regularization;
+};
+
+namespace detail {
+
+class YamlContext {
+ public:
+  explicit YamlContext(std::string file) : file_(std::move(file)) {}
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& message) const {
+    const YAML::Mark m = node.Mark();
+    throw Error(file_ + ":" + std::to_string(m.line + 1) + ": " + message);
+  }
+  int line(const YAML::Node& node) const { return node.Mark().line + 1; }
+  void onlyKeys(const YAML::Node& map, const std::set<std::string>& allowed,
+                const std::string& where) const {
+    if (!map.IsMap()) fail(map, where + " must be a mapping");
+    std::set<std::string> seen;
+    for (const auto& kv : map) {
+      const std::string key = kv.first.as<std::string>();
+      if (!allowed.count(key)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(kv.first, where + ": unknown key '" + key + "' (expected one of: " + list + ")");
+      }
+      if (!seen.insert(key).second) fail(kv.first, where + ": duplicate key '" + key + "'");
+    }
+  }
+  double number(const YAML::Node& node, const std::string& key) const {
+    double v = 0;
+    try {
+      v = node.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(node, "'" + key + "' must be a number");
+    }
+    if (!std::isfinite(v)) fail(node, "'" + key + "' must be finite");
+    return v;
+  }
+  std::string text(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) fail(node, "'" + key + "' must be a name");
+    return node.as<std::string>();
+  }
+  bool boolean(const YAML::Node& node, const std::string& key) const {
+    try {
+      return node.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(node, "'" + key + "' must be true or false");
+    }
+  }
+  std::vector<double> numbers(const YAML::Node& node, std::size_t count,
+                              const std::string& key) const {
+    if (!node.IsSequence() || node.size() != count)
+      fail(node, "'" + key + "' must be a list of " + std::to_string(count) + " numbers");
+    std::vector<double> out;
+    for (const auto& v : node) out.push_back(number(v, key));
+    return out;
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
+inline Matrix3 parseRotation(const YamlContext& y, const YAML::Node& node) {
+  y.onlyKeys(node, {"quaternion", "rpy", "matrix"}, "rotation");
+  if (node.size() != 1) y.fail(node, "rotation: give exactly one of quaternion, rpy, matrix");
+  if (node["quaternion"]) {
+    const auto q = y.numbers(node["quaternion"], 4, "quaternion");
+    const Quaternion quat(q[0], q[1], q[2], q[3]);
+    if (std::abs(quat.norm() - 1.0) > 1e-3)
+      y.fail(node["quaternion"], "quaternion [w, x, y, z] must have unit norm, got norm " +
+                                     std::to_string(quat.norm()));
+    return quat.normalized().toRotationMatrix();
+  }
+  if (node["rpy"]) {
+    const auto r = y.numbers(node["rpy"], 3, "rpy");
+    return rpy(r[0], r[1], r[2]);
+  }
+  const auto m = y.numbers(node["matrix"], 9, "matrix");
+  Matrix3 R;
+  R << m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8];
+  if ((R.transpose() * R - Matrix3::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      R.determinant() <= 0)
+    y.fail(node["matrix"], "matrix (row-major) is not a rotation");
+  return R;
+}
+
+}  // namespace detail
+
+/// Parses a mapping file's text; `file` names it in messages.
+inline MappingFile parseMapping(const std::string& text, const std::string& file = "<mapping>") {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(file + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
+  }
+  const detail::YamlContext y(file);
+  if (!root.IsMap())
+    throw Error(file + ": a mapping file is a YAML mapping (floating_base, links, ...)");
+  y.onlyKeys(root, {"floating_base", "base", "links", "calibration", "joints", "regularization"},
+             "mapping");
+  MappingFile m;
+  m.source = file;
+  if (root["floating_base"]) m.floatingBase = y.boolean(root["floating_base"], "floating_base");
+  auto parseLink = [&](const YAML::Node& node, bool base) {
+    y.onlyKeys(node,
+               base ? std::set<std::string>{"human", "robot", "rotation", "weight", "gain"}
+                    : std::set<std::string>{"human", "robot", "rotation", "weight", "gain"},
+               base ? "base" : "link");
+    MappingFile::Link link;
+    link.line = y.line(node);
+    if (!node["human"]) y.fail(node, std::string(base ? "base" : "link") + ": missing key 'human'");
+    if (!node["robot"]) y.fail(node, std::string(base ? "base" : "link") + ": missing key 'robot'");
+    link.human = y.text(node["human"], "human");
+    link.robot = y.text(node["robot"], "robot");
+    if (node["rotation"]) link.rotation = detail::parseRotation(y, node["rotation"]);
+    if (node["weight"]) {
+      link.weight = y.number(node["weight"], "weight");
+      if (link.weight < 0) y.fail(node["weight"], "'weight' must be ≥ 0");
+    }
+    if (node["gain"]) {
+      link.gain = y.number(node["gain"], "gain");
+      if (!(link.gain > 0)) y.fail(node["gain"], "'gain' must be > 0 (1/s)");
+    }
+    for (const auto& other : m.links) {
+      if (other.robot == link.robot)
+        y.fail(node, "robot link '" + link.robot + "' is mapped twice (also on line " +
+                         std::to_string(other.line) + ")");
+      if (other.human == link.human)
+        y.fail(node, "human segment '" + link.human + "' is mapped twice (also on line " +
+                         std::to_string(other.line) + ")");
+    }
+    m.links.push_back(link);
+  };
+  if (root["base"]) {
+    if (!m.floatingBase)
+      y.fail(root["base"], "'base' is for a floating base (floating_base: true)");
+    parseLink(root["base"], true);
+    m.baseLink = 0;
+  } else if (m.floatingBase) {
+    y.fail(root, "a floating-base mapping needs 'base: {human: ..., robot: ...}'");
+  }
+  if (!root["links"] || !root["links"].IsSequence() || root["links"].size() == 0)
+    y.fail(root["links"] ? root["links"] : root, "'links' must be a non-empty list");
+  for (const auto& node : root["links"]) parseLink(node, false);
+  if (const YAML::Node c = root["calibration"]) {
+    y.onlyKeys(c, {"frame", "window", "joints"}, "calibration");
+    if (c["frame"]) {
+      const YAML::Node f = c["frame"];
+      int index = -1;
+      try {
+        index = f.as<int>();
+      } catch (const YAML::Exception&) {
+        index = -1;
+      }
+      if (index >= 0)
+        m.calibrationIndex = index;
+      else
+        m.calibrationFrame = y.text(f, "frame");
+    }
+    if (c["window"]) {
+      const double w = y.number(c["window"], "window");
+      if (w < 1 || w != std::floor(w)) y.fail(c["window"], "'window' must be a whole number ≥ 1");
+      m.calibrationWindow = int(w);
+    }
+    if (c["joints"]) {
+      if (!c["joints"].IsMap())
+        y.fail(c["joints"], "calibration 'joints' must map joint names to values");
+      for (const auto& kv : c["joints"])
+        m.calibrationJoints[kv.first.as<std::string>()] =
+            y.number(kv.second, kv.first.as<std::string>());
+    }
+  }
+  if (const YAML::Node j = root["joints"]) {
+    if (!j.IsMap()) y.fail(j, "'joints' must map joint names to {lower, upper, velocity}");
+    for (const auto& kv : j) {
+      y.onlyKeys(kv.second, {"lower", "upper", "velocity"},
+                 "joint '" + kv.first.as<std::string>() + "'");
+      MappingFile::JointOverride o;
+      o.line = y.line(kv.second);
+      if (kv.second["lower"]) o.lower = y.number(kv.second["lower"], "lower");
+      if (kv.second["upper"]) o.upper = y.number(kv.second["upper"], "upper");
+      if (kv.second["velocity"]) {
+        o.velocity = y.number(kv.second["velocity"], "velocity");
+        if (!(*o.velocity > 0)) y.fail(kv.second["velocity"], "'velocity' must be > 0");
+      }
+      if (o.lower && o.upper && !(*o.lower <= *o.upper))
+        y.fail(kv.second, "joint '" + kv.first.as<std::string>() + "': lower > upper");
+      m.joints[kv.first.as<std::string>()] = o;
+    }
+  }
+  if (root["regularization"]) {
+    m.regularization = y.number(root["regularization"], "regularization");
+    if (!(*m.regularization > 0)) y.fail(root["regularization"], "'regularization' must be > 0");
+  }
+  return m;
+}
+
+inline MappingFile loadMapping(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw Error(path + ": cannot open");
+  std::string text;
+  char buffer[1 << 14];
+  for (std::size_t got; (got = std::fread(buffer, 1, sizeof buffer, f)) > 0;)
+    text.append(buffer, got);
+  std::fclose(f);
+  return parseMapping(text, path);
+}
+
+/// The link map for one robot and one motion: segment names resolved against the motion, robot
+/// links checked against the model, and the rotations the file leaves out found by calibration
+/// (DESIGN §2.2): Hi_R_Ri = (I_R_Hi)ᵀ · I_R_Ri in the calibration pose, the human orientation
+/// averaged over the calibration window, the robot in the file's calibration joint values with
+/// its base at the identity. Errors name the mapping file and line.
+inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const Motion& motion) {
+  const std::string& src = file.source;
+  if (file.floatingBase != robot.floatingBase())
+    throw Error(src + ": floating_base is " + (file.floatingBase ? "true" : "false") +
+                " but the robot was loaded with a " +
+                (robot.floatingBase() ? "floating" : "fixed") + " base");
+  LinkMap map;
+  map.segments = motion.segments;
+  // The calibration pose of the robot.
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(robot.variableCount());
+  for (const auto& [joint, value] : file.calibrationJoints) {
+    const int v = robot.findVariable(joint);
+    if (v < 0)
+      throw Error(src + ": calibration: robot '" + robot.name() + "' has no joint '" + joint + "'");
+    s[v] = value;
+  }
+  Data data(robot);
+  forwardKinematics(robot, data, Pose{}, s);
+  // The calibration frames of the human.
+  std::vector<const HumanFrame*> window;
+  bool needCalibration = false;
+  for (const auto& l : file.links) needCalibration = needCalibration || !l.rotation;
+  if (needCalibration) {
+    if (!file.calibrationFrame.empty()) {
+      const HumanFrame* f = motion.findCalibrationFrame(file.calibrationFrame);
+      if (!f) {
+        std::string names;
+        for (const auto& [label, frame] : motion.calibrationFrames) names += " " + label;
+        throw Error(src + ": calibration frame '" + file.calibrationFrame + "' is not in " +
+                    motion.source + " (it has:" + (names.empty() ? " none" : names) + ")");
+      }
+      window.push_back(f);
+    } else {
+      const int first = std::max(file.calibrationIndex, 0);
+      const int count = file.calibrationWindow > 0 ? file.calibrationWindow : 5;
+      if (first >= int(motion.frames.size()))
+        throw Error(src + ": calibration frame index " + std::to_string(first) + " is beyond the " +
+                    std::to_string(motion.frames.size()) + " frames of " + motion.source);
+      for (int k = first; k < std::min<int>(first + count, int(motion.frames.size())); ++k)
+        window.push_back(&motion.frames[k]);
+    }
+  }
+  for (std::size_t i = 0; i < file.links.size(); ++i) {
+    const MappingFile::Link& l = file.links[i];
+    const std::string at = src + ":" + std::to_string(l.line) + ": ";
+    const int segment = motion.findSegment(l.human);
+    if (segment < 0) throw Error(at + "human segment '" + l.human + "' is not in " + motion.source);
+    const int frame = robot.findFrame(l.robot);
+    if (frame < 0) throw Error(at + "robot '" + robot.name() + "' has no link '" + l.robot + "'");
+    Matrix3 H_R_R;
+    if (l.rotation) {
+      H_R_R = *l.rotation;
+    } else {
+      // Average of the human orientation over the window (sign-aligned quaternion mean).
+      Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+      const Eigen::Vector4d reference = window.front()->orientations[segment].coeffs();
+      for (const HumanFrame* f : window) {
+        Eigen::Vector4d q = f->orientations[segment].coeffs();
+        if (q.dot(reference) < 0) q = -q;
+        sum += q;
+      }
+      const Quaternion mean(Eigen::Vector4d(sum.normalized()));
+      const Matrix3 I_R_R = updateFramePlacement(robot, data, frame).R;
+      H_R_R = orthonormalize(mean.toRotationMatrix().transpose() * I_R_R);
+    }
+    map.links.push_back({l.robot, segment, H_R_R, l.weight, l.gain});
+  }
+  map.headingLink = file.baseLink;
+  return map;
+}
+
+}  // namespace retarget

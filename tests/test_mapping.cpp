@@ -1,0 +1,174 @@
+// Mapping files and the path from files to robot motion (issue 5). What each test guards:
+//  - the issue's minimal mapping form parses; every malformed form fails naming file and line;
+//  - resolution against a robot and a motion names the missing link or segment;
+//  - calibration gives H_R_R = (I_R_H)ᵀ I_R_R in the shared pose;
+//  - self-retargeting from files: a robot's own motion written as MVNX (segments = its links),
+//    read back and retargeted with identity rotations from a mapping file, reproduces its joint
+//    trajectory on every shipped and shared robot (the whole file path, end to end).
+
+#include <catch2/catch.hpp>
+#include <sstream>
+
+#include "retarget/generators/human_motion.hpp"
+#include "retarget/io/mapping.hpp"
+#include "retarget/io/mvnx.hpp"
+#include "retarget/io/mvnx_writer.hpp"
+#include "retarget/model/urdf.hpp"
+#include "retarget/retargeting/retargeter.hpp"
+#include "robot_motion.hpp"
+#include "support.hpp"
+
+using namespace retarget;
+
+TEST_CASE("Mapping files: the minimal form parses", "[mapping]") {
+  const MappingFile m = parseMapping(R"(
+floating_base: true
+base: {human: Pelvis, robot: root_link}
+links:
+  - {human: T8, robot: chest, rotation: {quaternion: [1, 0, 0, 0]}}
+  - {human: Head, robot: head, rotation: {rpy: [0, 0, 1.5708]}}
+  - {human: RightUpperArm, robot: r_upper_arm, weight: 2.5, gain: 40}
+calibration: {frame: npose, joints: {r_elbow: 0.3}}
+joints: {r_elbow: {lower: 0.1, velocity: 2}}
+regularization: 1.0e-3
+)",
+                                     "m.yaml");
+  REQUIRE(m.links.size() == 4);
+  CHECK(m.baseLink == 0);
+  CHECK(m.links[0].robot == "root_link");
+  CHECK(m.links[1].rotation->isIdentity(1e-12));
+  CHECK(angleBetween(*m.links[2].rotation, rpy(0, 0, 1.5708)) < 1e-12);
+  CHECK(!m.links[3].rotation);
+  CHECK(m.links[3].weight == 2.5);
+  CHECK(m.links[3].gain == 40);
+  CHECK(m.calibrationFrame == "npose");
+  CHECK(m.calibrationJoints.at("r_elbow") == 0.3);
+  CHECK(*m.joints.at("r_elbow").lower == 0.1);
+  CHECK(!m.joints.at("r_elbow").upper);
+  CHECK(*m.regularization == 1e-3);
+  const MappingFile fixed = parseMapping(
+      "floating_base: false\nlinks:\n  - {human: Head, robot: head}\ncalibration: {frame: 3, "
+      "window: 4}\n");
+  CHECK(fixed.calibrationIndex == 3);
+  CHECK(fixed.calibrationWindow == 4);
+}
+
+TEST_CASE("Mapping files: every fault names the file, the line and the key", "[mapping]") {
+  const std::string head = "floating_base: true\nbase: {human: Pelvis, robot: root_link}\nlinks:\n";
+  auto fails = [&](const std::string& links, const std::string& line, const std::string& what) {
+    CAPTURE(links);
+    CHECK_THROWS_WITH(parseMapping(head + links, "bad.yaml"),
+                      Catch::Contains("bad.yaml:" + line) && Catch::Contains(what));
+  };
+  fails("  - {human: T8, robot: chest, colour: red}\n", "4", "unknown key 'colour'");
+  fails("  - {human: T8}\n", "4", "missing key 'robot'");
+  fails("  - {human: T8, robot: chest}\n  - {human: Head, robot: chest}\n", "5",
+        "'chest' is mapped twice");
+  fails("  - {human: T8, robot: chest, rotation: {quaternion: [2, 0, 0, 0]}}\n", "4", "unit norm");
+  fails("  - {human: T8, robot: chest, rotation: {rpy: [0, 0]}}\n", "4", "list of 3 numbers");
+  fails("  - {human: T8, robot: chest, weight: -1}\n", "4", "'weight' must be ≥ 0");
+  fails("  - {human: T8, robot: chest, gain: zero}\n", "4", "'gain' must be a number");
+  CHECK_THROWS_WITH(parseMapping("links:\n  - {human: T8, robot: chest}\n", "nobase.yaml"),
+                    Catch::Contains("nobase.yaml:1") && Catch::Contains("needs 'base"));
+  CHECK_THROWS_WITH(parseMapping("links: [ {human: T8", "broken.yaml"),
+                    Catch::Contains("broken.yaml") && Catch::Contains("malformed YAML"));
+  CHECK_THROWS_WITH(parseMapping(head + "  - {human: T8, robot: chest}\nextra: 1\n", "key.yaml"),
+                    Catch::Contains("key.yaml:5") && Catch::Contains("unknown key 'extra'"));
+  CHECK_THROWS_WITH(loadMapping("/nonexistent.yaml"), Catch::Contains("cannot open"));
+}
+
+TEST_CASE("Mapping resolution: missing links and segments, calibration", "[mapping]") {
+  const Model robot =
+      loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
+  ProceduralHumanMotion person;
+  const Motion motion = person.record(0.5, 60.0);
+  const std::string head = "base: {human: Pelvis, robot: root_link}\nlinks:\n";
+  CHECK_THROWS_WITH(
+      resolveMapping(
+          parseMapping(head + "  - {human: T8, robot: ribcage}\ncalibration: {frame: npose}\n",
+                       "a.yaml"),
+          robot, motion),
+      Catch::Contains("a.yaml:3") && Catch::Contains("no link 'ribcage'"));
+  CHECK_THROWS_WITH(
+      resolveMapping(
+          parseMapping(head + "  - {human: Tail, robot: chest}\ncalibration: {frame: npose}\n",
+                       "b.yaml"),
+          robot, motion),
+      Catch::Contains("b.yaml:3") && Catch::Contains("segment 'Tail'"));
+  CHECK_THROWS_WITH(
+      resolveMapping(
+          parseMapping(head + "  - {human: T8, robot: chest}\ncalibration: {frame: tpose}\n",
+                       "c.yaml"),
+          robot, motion),
+      Catch::Contains("c.yaml") && Catch::Contains("'tpose' is not in") &&
+          Catch::Contains("npose"));
+  CHECK_THROWS_WITH(resolveMapping(parseMapping("floating_base: false\nlinks:\n  - {human: T8, "
+                                                "robot: chest}\n",
+                                                "d.yaml"),
+                                   robot, motion),
+                    Catch::Contains("d.yaml") && Catch::Contains("floating base"));
+
+  const LinkMap map = resolveMapping(
+      parseMapping(head +
+                   "  - {human: RightForeArm, robot: r_forearm}\ncalibration: {frame: npose}\n"),
+      robot, motion);
+  Data data(robot);
+  forwardKinematics(robot, data, Pose{}, Eigen::VectorXd::Zero(robot.variableCount()));
+  const HumanFrame& npose = *motion.findCalibrationFrame("npose");
+  const int forearm = motion.segmentIndex("RightForeArm");
+  const Matrix3 expected = npose.orientations[forearm].toRotationMatrix().transpose() *
+                           updateFramePlacement(robot, data, robot.frameIndex("r_forearm")).R;
+  CHECK(angleBetween(map.links[1].H_R_R, expected) < 1e-12);
+  CHECK(map.segments[map.links[1].segment] == "RightForeArm");
+}
+
+TEST_CASE("Self-retargeting from files recovers the joint trajectory on every robot", "[mapping]") {
+  if (!test::haveSharedData()) WARN("../shared/data is absent: checking the shipped models only");
+  for (const auto& r : test::allRobots()) {
+    const Model model = loadUrdf(r.path.string(), r.base);
+    const LinkMap self = test::selfMap(model);
+    const test::SmoothMotion truth(model, 77);
+    // The robot's own motion as an MVNX file whose segments are its links.
+    Motion recording;
+    recording.frameRate = 100;
+    recording.segments = self.segments;
+    for (int k = 0; k <= 200; ++k)
+      recording.frames.push_back(test::selfFrame(model, truth, self, k * 0.01));
+    std::ostringstream mvnx;
+    writeMvnx(mvnx, recording);
+    const Motion motion = readMvnxString(mvnx.str(), r.name + ".mvnx");
+    // A mapping file naming every link, identity rotations.
+    std::ostringstream yaml;
+    yaml << "floating_base: " << (model.floatingBase() ? "true" : "false") << "\n";
+    std::size_t first = 0;
+    if (model.floatingBase()) {
+      yaml << "base: {human: " << self.segments[0] << ", robot: " << self.segments[0]
+           << ", rotation: {quaternion: [1, 0, 0, 0]}}\n";
+      first = 1;
+    }
+    yaml << "links:\n";
+    for (std::size_t i = first; i < self.links.size(); ++i)
+      yaml << "  - {human: " << self.links[i].robotLink << ", robot: " << self.links[i].robotLink
+           << ", rotation: {quaternion: [1, 0, 0, 0]}}\n";
+    const LinkMap map = resolveMapping(parseMapping(yaml.str(), r.name + ".yaml"), model, motion);
+    DefaultRetargeter rt(model, map);
+    rt.initialize(motion.frames.front());
+    double sum = 0, worst = 0;
+    long count = 0;
+    for (std::size_t k = 1; k < motion.frames.size(); ++k) {
+      REQUIRE(rt.setTargets(motion.frames[k]) == Status::Ok);
+      REQUIRE(rt.step(motion.frames[k].time - motion.frames[k - 1].time) == Status::Ok);
+      const Eigen::VectorXd e =
+          (rt.jointPositions() - truth.joints(motion.frames[k].time)).cwiseAbs() * 180 / kPi;
+      sum += e.squaredNorm();
+      count += e.size();
+      worst = std::max(worst, e.maxCoeff());
+    }
+    const double rms = std::sqrt(sum / count);
+    std::printf("self-retargeting from MVNX %-9s joint error rms %.2e deg, max %.2e deg\n",
+                r.name.c_str(), rms, worst);
+    CAPTURE(r.name, rms, worst);
+    CHECK(rms < 0.05);
+    CHECK(worst < 0.5);
+  }
+}
