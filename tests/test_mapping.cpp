@@ -10,9 +10,11 @@
 #include <sstream>
 
 #include "retarget/generators/human_motion.hpp"
+#include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/mvnx.hpp"
 #include "retarget/io/mvnx_writer.hpp"
+#include "retarget/io/retarget_motion.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/retargeting/retargeter.hpp"
 #include "robot_motion.hpp"
@@ -41,16 +43,24 @@ regularization: 1.0e-3
   CHECK(!m.links[3].rotation);
   CHECK(m.links[3].weight == 2.5);
   CHECK(m.links[3].gain == 40);
-  CHECK(m.calibrationFrame == "npose");
-  CHECK(m.calibrationJoints.at("r_elbow") == 0.3);
+  REQUIRE(m.calibration.size() == 1);
+  CHECK(m.calibration[0].frame == "npose");
+  CHECK(m.calibration[0].joints.at("r_elbow") == 0.3);
   CHECK(*m.joints.at("r_elbow").lower == 0.1);
   CHECK(!m.joints.at("r_elbow").upper);
   CHECK(*m.regularization == 1e-3);
   const MappingFile fixed = parseMapping(
       "floating_base: false\nlinks:\n  - {human: Head, robot: head}\ncalibration: {frame: 3, "
       "window: 4}\n");
-  CHECK(fixed.calibrationIndex == 3);
-  CHECK(fixed.calibrationWindow == 4);
+  CHECK(fixed.calibration[0].index == 3);
+  CHECK(fixed.calibration[0].window == 4);
+  const MappingFile list = parseMapping(
+      "floating_base: false\nlinks:\n  - {human: Head, robot: head}\ncalibration:\n  - "
+      "{frame: identity}\n  - {frame: tpose, joints: {a: 1}}\njoint_velocity_limit: 9\n");
+  REQUIRE(list.calibration.size() == 2);
+  CHECK(list.calibration[1].frame == "tpose");
+  CHECK(list.calibration[1].line == 6);
+  CHECK(*list.jointVelocityLimit == 9);
 }
 
 TEST_CASE("Mapping files: every fault names the file, the line and the key", "[mapping]") {
@@ -100,8 +110,8 @@ TEST_CASE("Mapping resolution: missing links and segments, calibration", "[mappi
           parseMapping(head + "  - {human: T8, robot: chest}\ncalibration: {frame: tpose}\n",
                        "c.yaml"),
           robot, motion),
-      Catch::Contains("c.yaml") && Catch::Contains("'tpose' is not in") &&
-          Catch::Contains("npose"));
+      Catch::Contains("c.yaml") && Catch::Contains("none of the calibration poses ( tpose )") &&
+          Catch::Contains("it has: npose"));
   CHECK_THROWS_WITH(resolveMapping(parseMapping("floating_base: false\nlinks:\n  - {human: T8, "
                                                 "robot: chest}\n",
                                                 "d.yaml"),
@@ -170,5 +180,50 @@ TEST_CASE("Self-retargeting from files recovers the joint trajectory on every ro
     CAPTURE(r.name, rms, worst);
     CHECK(rms < 0.05);
     CHECK(worst < 0.5);
+  }
+}
+
+namespace {
+
+double meanErrorDegrees(const std::string& robot, const std::string& config,
+                        const std::filesystem::path& motionFile) {
+  const MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
+  const Model model = loadUrdf(robot, file.floatingBase ? Base::Floating : Base::Fixed);
+  const Motion motion = motionFile.extension() == ".bvh" ? readBvh(motionFile.string())
+                                                         : readMvnx(motionFile.string());
+  const LinkMap map = resolveMapping(file, model, motion);
+  long nonFinite = 0, outside = 0;
+  const RetargetingSummary summary = retargetMotion<LogMap>(
+      model, file, map, motion, 0.0,
+      [&](const HumanFrame&, const Pose& base, const Eigen::VectorXd& s) {
+        nonFinite += !s.allFinite() || !base.R.allFinite() || !base.p.allFinite();
+        for (int v = 0; v < s.size(); ++v)
+          outside += s[v] < model.variable(v).limits.lower || s[v] > model.variable(v).limits.upper;
+      });
+  CHECK(nonFinite == 0);
+  CHECK(outside == 0);
+  CHECK(summary.notOk == 0);
+  return summary.meanOverLinks() * 180 / kPi;
+}
+
+}  // namespace
+
+TEST_CASE("Recordings onto the IIT 66-DoF human: MVNX < 1°, every CMU clip < 3°", "[mapping]") {
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping the recordings");
+    return;
+  }
+  const std::string human =
+      (test::sharedData() / "robots/human/humanSubject01_66dof.urdf").string();
+  const auto motions = test::sharedData() / "motions";
+  const double mocap = meanErrorDegrees(human, "human66.yaml", motions / "mvnx/test_mocap.mvnx");
+  std::printf("test_mocap.mvnx onto human66: mean link error %.3f deg\n", mocap);
+  CHECK(mocap < 1.0);
+  for (const char* clip : {"02_01.bvh", "05_06.bvh", "13_26.bvh", "05_14_daz.bvh", "10_02_daz.bvh",
+                           "13_32_daz.bvh", "16_36_daz.bvh", "131_03.bvh"}) {
+    const double e = meanErrorDegrees(human, "human66.yaml", motions / "bvh" / clip);
+    std::printf("%-14s onto human66: mean link error %.3f deg\n", clip, e);
+    CAPTURE(clip, e);
+    CHECK(e < 3.0);
   }
 }

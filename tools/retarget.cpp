@@ -9,6 +9,7 @@
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/mvnx.hpp>
 #include <retarget/io/mvnx_writer.hpp>
+#include <retarget/io/retarget_motion.hpp>
 #include <retarget/model/urdf.hpp>
 #include <retarget/retarget.hpp>
 
@@ -40,117 +41,51 @@ Motion loadMotion(const std::string& path) {
   throw Error(path + ": unknown motion format (expected .mvnx or .bvh)");
 }
 
-struct Summary {
-  std::vector<double> errorSum, errorMax;
-  std::vector<long> limitContacts;
-  std::vector<double> stepMicros;
-  long frames = 0, notOk = 0;
-};
-
 /// Runs the retargeter over the motion, writing CSV rows to `csv`.
 template <class ErrorMap>
-Summary retargetMotion(const Model& model, const MappingFile& file, const LinkMap& map,
-                       const Motion& motion, double rate, std::ostream& csv, bool progress) {
-  RetargeterOptions options;
-  if (file.regularization) options.regularization = *file.regularization;
-  Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map, options);
-  for (const auto& [joint, o] : file.joints) {
-    const int v = model.findVariable(joint);
-    if (v < 0)
-      throw Error(file.source + ":" + std::to_string(o.line) + ": robot '" + model.name() +
-                  "' has no independent joint '" + joint + "'");
-    const JointLimits& l = model.variable(v).limits;
-    if (o.lower || o.upper)
-      rt.template constraint<JointPositionLimits>().setLimits(joint, o.lower.value_or(l.lower),
-                                                              o.upper.value_or(l.upper));
-    if (o.velocity) rt.template constraint<JointVelocityLimits>().setLimit(joint, *o.velocity);
-  }
-  rt.initialize(motion.frames.front());
-
+RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, const LinkMap& map,
+                                 const Motion& motion, double rate, std::ostream& csv,
+                                 bool progress) {
   // Header: time, the base pose when floating, the joints as in the URDF.
   csv << "time";
   if (model.floatingBase()) csv << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
   for (const Variable& v : model.variables()) csv << "," << v.name;
   csv << "\n";
   csv.precision(9);
-
-  Summary sum;
-  const int links = rt.linkCount();
-  sum.errorSum.assign(links, 0.0);
-  sum.errorMax.assign(links, 0.0);
-  sum.limitContacts.assign(model.variableCount(), 0);
-  HumanFrame between = motion.frames.front();
   const std::size_t total = motion.frames.size();
+  std::size_t done = 0;
   int lastPercent = -1;
-  for (std::size_t k = 0; k < total; ++k) {
-    const HumanFrame& frame = motion.frames[k];
-    if (k > 0) {
-      const HumanFrame& previous = motion.frames[k - 1];
-      const double interval = frame.time - previous.time;
-      const int substeps = rate > 0 ? std::max(1, int(std::lround(interval * rate))) : 1;
-      for (int j = 1; j <= substeps; ++j) {
-        const double a = double(j) / substeps;
-        const HumanFrame* target = &frame;
-        if (substeps > 1) {
-          for (int i = 0; i < frame.segmentCount(); ++i) {
-            between.orientations[i] = previous.orientations[i].slerp(a, frame.orientations[i]);
-            between.angularVelocities[i] =
-                (1 - a) * previous.angularVelocities[i] + a * frame.angularVelocities[i];
-            between.positions[i] = (1 - a) * previous.positions[i] + a * frame.positions[i];
-          }
-          target = &between;
+  auto summary = retargetMotion<ErrorMap>(
+      model, file, map, motion, rate,
+      [&](const HumanFrame& frame, const Pose& base, const Eigen::VectorXd& s) {
+        csv << frame.time;
+        if (model.floatingBase()) {
+          const Quaternion q(base.R);
+          csv << "," << base.p.x() << "," << base.p.y() << "," << base.p.z() << "," << q.w() << ","
+              << q.x() << "," << q.y() << "," << q.z();
         }
-        const auto start = std::chrono::steady_clock::now();
-        rt.setTargets(*target);
-        const Status status = rt.step(interval / substeps);
-        sum.stepMicros.push_back(
-            std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
-                .count());
-        sum.notOk += status != Status::Ok;
-      }
-    }
-    const Eigen::VectorXd& error = rt.trackingErrors();
-    for (int i = 0; i < links; ++i) {
-      sum.errorSum[i] += error[i];
-      sum.errorMax[i] = std::max(sum.errorMax[i], error[i]);
-    }
-    const Eigen::VectorXd& s = rt.jointPositions();
-    for (int v = 0; v < model.variableCount(); ++v) {
-      const JointLimits& l = model.variable(v).limits;
-      const double margin = 1e-9 * (1 + std::abs(s[v]));
-      sum.limitContacts[v] += s[v] <= l.lower + margin || s[v] >= l.upper - margin;
-    }
-    csv << frame.time;
-    if (model.floatingBase()) {
-      const Pose& b = rt.basePose();
-      const Quaternion q(b.R);
-      csv << "," << b.p.x() << "," << b.p.y() << "," << b.p.z() << "," << q.w() << "," << q.x()
-          << "," << q.y() << "," << q.z();
-    }
-    for (int v = 0; v < s.size(); ++v) csv << "," << s[v];
-    csv << "\n";
-    ++sum.frames;
-    if (progress) {
-      const int percent = int(100 * (k + 1) / total);
-      if (percent != lastPercent && percent % 2 == 0) {
-        std::fprintf(stderr, "\r  [%-50s] %3d%%", std::string(percent / 2, '#').c_str(), percent);
-        lastPercent = percent;
-      }
-    }
-  }
+        for (int v = 0; v < s.size(); ++v) csv << "," << s[v];
+        csv << "\n";
+        ++done;
+        const int percent = int(100 * done / total);
+        if (progress && percent != lastPercent && percent % 2 == 0) {
+          std::fprintf(stderr, "\r  [%-50s] %3d%%", std::string(percent / 2, '#').c_str(), percent);
+          lastPercent = percent;
+        }
+      });
   if (progress) std::fprintf(stderr, "\n");
-  return sum;
+  return summary;
 }
 
-void printSummary(const Model& model, const LinkMap& map, const Motion& motion, const Summary& s,
-                  const std::string& errorMap) {
+void printSummary(const Model& model, const LinkMap& map, const Motion& motion,
+                  const RetargetingSummary& s, const std::string& errorMap) {
   std::printf("retargeted %ld frames of %s (%s) onto '%s' (%d joints, %s base), error map %s\n",
               s.frames, motion.source.c_str(), motion.format.c_str(), model.name().c_str(),
               model.variableCount(), model.floatingBase() ? "floating" : "fixed", errorMap.c_str());
   std::printf("  %-22s %-22s %10s %10s\n", "robot link", "human segment", "mean deg", "max deg");
   double mean = 0;
   for (std::size_t i = 0; i < map.links.size(); ++i) {
-    const double m = s.errorSum[i] / double(s.frames) * kDeg;
+    const double m = s.meanError(int(i)) * kDeg;
     mean += m / double(map.links.size());
     std::printf("  %-22s %-22s %10.3f %10.3f\n", map.links[i].robotLink.c_str(),
                 map.segments[map.links[i].segment].c_str(), m, s.errorMax[i] * kDeg);
@@ -184,17 +119,17 @@ int run(const RunOptions& o) {
   const LinkMap map = resolveMapping(file, model, motion);
   // Write beside the target, then rename: a failure leaves no partial output.
   const std::string temporary = o.out + ".partial";
-  Summary summary;
+  RetargetingSummary summary;
   try {
     std::ofstream csv(temporary);
     if (!csv) throw Error(o.out + ": cannot write");
     const bool progress = motion.frames.size() > 1000;
     if (o.errorMap == "log")
-      summary = retargetMotion<LogMap>(model, file, map, motion, o.rate, csv, progress);
+      summary = retargetToCsv<LogMap>(model, file, map, motion, o.rate, csv, progress);
     else if (o.errorMap == "skewvee")
-      summary = retargetMotion<SkewVee>(model, file, map, motion, o.rate, csv, progress);
+      summary = retargetToCsv<SkewVee>(model, file, map, motion, o.rate, csv, progress);
     else if (o.errorMap == "quaternion")
-      summary = retargetMotion<QuaternionError>(model, file, map, motion, o.rate, csv, progress);
+      summary = retargetToCsv<QuaternionError>(model, file, map, motion, o.rate, csv, progress);
     else
       throw Error("--error-map: expected skewvee, log or quaternion, got '" + o.errorMap + "'");
     csv.close();

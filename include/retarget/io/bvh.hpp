@@ -8,7 +8,8 @@
 // DAZ-friendly) that name the same bone differently ("LeftShoulder" is the clavicle in one and
 // the upper arm in another). The reader detects them and renames the joints it knows to the
 // canonical Xsens segment names (Pelvis, T8, Head, LeftUpperArm, ...); other joints keep their
-// names. The rest pose (every rotation zero) is kept as the calibration frame "rest".
+// names. The rest pose (every rotation zero) is kept as the calibration frame "rest", and also
+// as "tpose" or "npose" when its arms are horizontal or hang down.
 //
 // Errors name the file and line: unbalanced braces, an unknown channel, a missing or
 // non-numeric value, a frame row of the wrong length, a frame count that does not match.
@@ -317,6 +318,15 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
   }
   for (Vector3& p : rest.positions) p *= scale;
   motion.calibrationFrames.emplace_back("rest", rest);
+  // Name the rest pose after its arms too, so that mapping files written for MVNX's npose and
+  // tpose calibrate BVH input as well: the CMU MotionBuilder and DAZ rest poses are T-poses,
+  // the 3dsMax one an N-pose.
+  const int upper = motion.findSegment("LeftUpperArm"), fore = motion.findSegment("LeftForeArm");
+  if (upper >= 0 && fore >= 0) {
+    const Vector3 arm = (rest.positions[fore] - rest.positions[upper]).normalized();
+    if (arm.z() < -0.9) motion.calibrationFrames.emplace_back("npose", rest);
+    if (std::abs(arm.y()) > 0.9) motion.calibrationFrames.emplace_back("tpose", rest);
+  }
   motion.frames.assign(static_cast<std::size_t>(frames), HumanFrame(n));
   for (int k = 0; k < frames; ++k) {
     HumanFrame& f = motion.frames[k];

@@ -7,12 +7,19 @@
 //     - {human: T8, robot: chest, rotation: {quaternion: [1, 0, 0, 0]}}   # H_R_R, w x y z
 //     - {human: Head, robot: head, rotation: {rpy: [0, 0, 1.5708]}}
 //     - {human: RightUpperArm, robot: r_upper_arm, weight: 2, gain: 50}
+//     - {human: T12, robot: T12, optional: true}  # skipped when the motion lacks the segment
+//                                                 # (BVH skeletons have fewer spine segments)
 //   calibration:                   # for links without a rotation
 //     frame: npose                 # a named calibration frame, or an index into the recording
 //     window: 1                    # frames averaged from there (default 1, or 5 for an index)
 //     joints: {r_elbow: 0.3}       # the robot's joint values in that pose (default 0)
+//   # or a list of such poses; the first whose frame the motion has is used, so that one file
+//   # serves recordings calibrated in different poses (MVNX npose/tpose, BVH rest poses):
+//   # calibration: [{frame: npose}, {frame: tpose, joints: {r_shoulder_roll: 1.57}}]
 //   joints:                        # overrides of the URDF's limits
 //     r_elbow: {lower: 0.1, upper: 1.5, velocity: 3.0}
+//   joint_velocity_limit: 12.0     # one velocity limit for every joint, replacing the URDF's
+//                                  # (per-joint `joints` entries still win)
 //   regularization: 1.0e-4
 //
 // Unknown keys, duplicate entries and bad values are errors naming the file, the line and the
@@ -40,6 +47,7 @@ struct MappingFile {
     std::string human, robot;
     std::optional<Matrix3> rotation;  // H_R_R when given; else found by calibration
     double weight = 1.0, gain = kDeadbeatGain;
+    bool optional = false;
     int line = 0;
   };
   struct JointOverride {
@@ -50,11 +58,16 @@ struct MappingFile {
   bool floatingBase = true;
   int baseLink = -1;  // index in links of the `base` entry (floating base only)
   std::vector<Link> links;
-  std::string calibrationFrame;  // a named frame ...
-  int calibrationIndex = -1;     // ... or an index into the recording
-  int calibrationWindow = 0;     // 0: default
-  std::map<std::string, double> calibrationJoints;
+  struct CalibrationPose {
+    std::string frame;  // a named frame ...
+    int index = -1;     // ... or an index into the recording
+    int window = 0;     // 0: default
+    std::map<std::string, double> joints;
+    int line = 0;
+  };
+  std::vector<CalibrationPose> calibration;  // the first one the motion has is used
   std::map<std::string, JointOverride> joints;
+  std::optional<double> jointVelocityLimit;
   std::optional<double> regularization;
 };
 
@@ -154,16 +167,19 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
   const detail::YamlContext y(file);
   if (!root.IsMap())
     throw Error(file + ": a mapping file is a YAML mapping (floating_base, links, ...)");
-  y.onlyKeys(root, {"floating_base", "base", "links", "calibration", "joints", "regularization"},
+  y.onlyKeys(root,
+             {"floating_base", "base", "links", "calibration", "joints", "joint_velocity_limit",
+              "regularization"},
              "mapping");
   MappingFile m;
   m.source = file;
   if (root["floating_base"]) m.floatingBase = y.boolean(root["floating_base"], "floating_base");
   auto parseLink = [&](const YAML::Node& node, bool base) {
-    y.onlyKeys(node,
-               base ? std::set<std::string>{"human", "robot", "rotation", "weight", "gain"}
-                    : std::set<std::string>{"human", "robot", "rotation", "weight", "gain"},
-               base ? "base" : "link");
+    y.onlyKeys(
+        node,
+        base ? std::set<std::string>{"human", "robot", "rotation", "weight", "gain"}
+             : std::set<std::string>{"human", "robot", "rotation", "weight", "gain", "optional"},
+        base ? "base" : "link");
     MappingFile::Link link;
     link.line = y.line(node);
     if (!node["human"]) y.fail(node, std::string(base ? "base" : "link") + ": missing key 'human'");
@@ -175,6 +191,7 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
       link.weight = y.number(node["weight"], "weight");
       if (link.weight < 0) y.fail(node["weight"], "'weight' must be ≥ 0");
     }
+    if (node["optional"]) link.optional = y.boolean(node["optional"], "optional");
     if (node["gain"]) {
       link.gain = y.number(node["gain"], "gain");
       if (!(link.gain > 0)) y.fail(node["gain"], "'gain' must be > 0 (1/s)");
@@ -200,8 +217,10 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
   if (!root["links"] || !root["links"].IsSequence() || root["links"].size() == 0)
     y.fail(root["links"] ? root["links"] : root, "'links' must be a non-empty list");
   for (const auto& node : root["links"]) parseLink(node, false);
-  if (const YAML::Node c = root["calibration"]) {
+  auto parseCalibration = [&](const YAML::Node& c) {
     y.onlyKeys(c, {"frame", "window", "joints"}, "calibration");
+    MappingFile::CalibrationPose pose;
+    pose.line = y.line(c);
     if (c["frame"]) {
       const YAML::Node f = c["frame"];
       int index = -1;
@@ -211,21 +230,31 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
         index = -1;
       }
       if (index >= 0)
-        m.calibrationIndex = index;
+        pose.index = index;
       else
-        m.calibrationFrame = y.text(f, "frame");
+        pose.frame = y.text(f, "frame");
+    } else {
+      pose.index = 0;
     }
     if (c["window"]) {
       const double w = y.number(c["window"], "window");
       if (w < 1 || w != std::floor(w)) y.fail(c["window"], "'window' must be a whole number ≥ 1");
-      m.calibrationWindow = int(w);
+      pose.window = int(w);
     }
     if (c["joints"]) {
       if (!c["joints"].IsMap())
         y.fail(c["joints"], "calibration 'joints' must map joint names to values");
       for (const auto& kv : c["joints"])
-        m.calibrationJoints[kv.first.as<std::string>()] =
-            y.number(kv.second, kv.first.as<std::string>());
+        pose.joints[kv.first.as<std::string>()] = y.number(kv.second, kv.first.as<std::string>());
+    }
+    m.calibration.push_back(pose);
+  };
+  if (const YAML::Node c = root["calibration"]) {
+    if (c.IsSequence()) {
+      if (c.size() == 0) y.fail(c, "'calibration' lists no pose");
+      for (const auto& pose : c) parseCalibration(pose);
+    } else {
+      parseCalibration(c);
     }
   }
   if (const YAML::Node j = root["joints"]) {
@@ -245,6 +274,11 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
         y.fail(kv.second, "joint '" + kv.first.as<std::string>() + "': lower > upper");
       m.joints[kv.first.as<std::string>()] = o;
     }
+  }
+  if (root["joint_velocity_limit"]) {
+    m.jointVelocityLimit = y.number(root["joint_velocity_limit"], "joint_velocity_limit");
+    if (!(*m.jointVelocityLimit > 0))
+      y.fail(root["joint_velocity_limit"], "'joint_velocity_limit' must be > 0");
   }
   if (root["regularization"]) {
     m.regularization = y.number(root["regularization"], "regularization");
@@ -277,45 +311,61 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
                 (robot.floatingBase() ? "floating" : "fixed") + " base");
   LinkMap map;
   map.segments = motion.segments;
-  // The calibration pose of the robot.
-  Eigen::VectorXd s = Eigen::VectorXd::Zero(robot.variableCount());
-  for (const auto& [joint, value] : file.calibrationJoints) {
-    const int v = robot.findVariable(joint);
-    if (v < 0)
-      throw Error(src + ": calibration: robot '" + robot.name() + "' has no joint '" + joint + "'");
-    s[v] = value;
-  }
-  Data data(robot);
-  forwardKinematics(robot, data, Pose{}, s);
-  // The calibration frames of the human.
-  std::vector<const HumanFrame*> window;
+  // The calibration pose: the first the motion has.
   bool needCalibration = false;
-  for (const auto& l : file.links) needCalibration = needCalibration || !l.rotation;
+  for (const auto& l : file.links)
+    needCalibration = needCalibration || (!l.rotation && motion.findSegment(l.human) >= 0);
+  const MappingFile::CalibrationPose* pose = nullptr;
+  std::vector<const HumanFrame*> window;
   if (needCalibration) {
-    if (!file.calibrationFrame.empty()) {
-      const HumanFrame* f = motion.findCalibrationFrame(file.calibrationFrame);
-      if (!f) {
-        std::string names;
-        for (const auto& [label, frame] : motion.calibrationFrames) names += " " + label;
-        throw Error(src + ": calibration frame '" + file.calibrationFrame + "' is not in " +
-                    motion.source + " (it has:" + (names.empty() ? " none" : names) + ")");
+    std::string tried;
+    for (const auto& c : file.calibration) {
+      if (c.frame.empty()) {
+        if (c.index >= int(motion.frames.size())) {
+          tried += " #" + std::to_string(c.index);
+          continue;
+        }
+        pose = &c;
+        const int count = c.window > 0 ? c.window : 5;
+        for (int k = c.index; k < std::min<int>(c.index + count, int(motion.frames.size())); ++k)
+          window.push_back(&motion.frames[k]);
+        break;
       }
-      window.push_back(f);
-    } else {
-      const int first = std::max(file.calibrationIndex, 0);
-      const int count = file.calibrationWindow > 0 ? file.calibrationWindow : 5;
-      if (first >= int(motion.frames.size()))
-        throw Error(src + ": calibration frame index " + std::to_string(first) + " is beyond the " +
-                    std::to_string(motion.frames.size()) + " frames of " + motion.source);
-      for (int k = first; k < std::min<int>(first + count, int(motion.frames.size())); ++k)
-        window.push_back(&motion.frames[k]);
+      if (const HumanFrame* f = motion.findCalibrationFrame(c.frame)) {
+        pose = &c;
+        window.push_back(f);
+        break;
+      }
+      tried += " " + c.frame;
+    }
+    if (!pose) {
+      std::string names;
+      for (const auto& [label, frame] : motion.calibrationFrames) names += " " + label;
+      throw Error(src + ": some links have no rotation and none of the calibration poses (" +
+                  (tried.empty() ? std::string(" none given") : tried) + " ) is in " +
+                  motion.source + " (it has:" + (names.empty() ? " no calibration frame" : names) +
+                  ")");
     }
   }
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(robot.variableCount());
+  if (pose)
+    for (const auto& [joint, value] : pose->joints) {
+      const int v = robot.findVariable(joint);
+      if (v < 0)
+        throw Error(src + ":" + std::to_string(pose->line) + ": calibration: robot '" +
+                    robot.name() + "' has no joint '" + joint + "'");
+      s[v] = value;
+    }
+  Data data(robot);
+  forwardKinematics(robot, data, Pose{}, s);
   for (std::size_t i = 0; i < file.links.size(); ++i) {
     const MappingFile::Link& l = file.links[i];
     const std::string at = src + ":" + std::to_string(l.line) + ": ";
     const int segment = motion.findSegment(l.human);
-    if (segment < 0) throw Error(at + "human segment '" + l.human + "' is not in " + motion.source);
+    if (segment < 0 && l.optional) continue;
+    if (segment < 0)
+      throw Error(at + "human segment '" + l.human + "' is not in " + motion.source +
+                  " (mark the link 'optional: true' if it may be absent)");
     const int frame = robot.findFrame(l.robot);
     if (frame < 0) throw Error(at + "robot '" + robot.name() + "' has no link '" + l.robot + "'");
     Matrix3 H_R_R;
