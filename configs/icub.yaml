@@ -2,6 +2,7 @@
 # At zero iCub stands with the arms along the body (an N-pose); its root_link faces −x.
 # Shoulder roll is abduction on both arms: 1.5708 lifts them to a T-pose.
 floating_base: true
+robot_forward: [-1, 0, 0]   # root_link faces −x
 base: {human: Pelvis, robot: root_link}
 links:
   - {human: T8, robot: chest}

@@ -9,12 +9,14 @@
 #include <catch2/catch.hpp>
 #include <sstream>
 
+#include "retarget/generators/human.hpp"
 #include "retarget/generators/human_motion.hpp"
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/mvnx.hpp"
 #include "retarget/io/mvnx_writer.hpp"
 #include "retarget/io/retarget_motion.hpp"
+#include "retarget/model/build_model.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/retargeting/retargeter.hpp"
 #include "robot_motion.hpp"
@@ -225,5 +227,92 @@ TEST_CASE("Recordings onto the IIT 66-DoF human: MVNX < 1°, every CMU clip < 3�
     std::printf("%-14s onto human66: mean link error %.3f deg\n", clip, e);
     CAPTURE(clip, e);
     CHECK(e < 3.0);
+  }
+}
+
+TEST_CASE("Calibration turns the person to face where the robot faces", "[mapping]") {
+  // Guards the heading between the two worlds: iCub's root_link faces −x, the person +x. A
+  // person raising the right arm forward must make iCub raise its right arm forward (towards
+  // −x), not backward, which a world-frame copy of the human's rotations would ask for.
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping iCub");
+    return;
+  }
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
+  const Model icub =
+      loadUrdf((test::sharedData() / "robots/icub/iCubGazeboV2_5.urdf").string(), Base::Floating);
+  const Model human = buildModel(humanDescription(), Base::Floating);
+  Motion motion;
+  motion.source = "<arm forward>";
+  motion.frameRate = 100;
+  motion.segments = mvnSegmentNames();
+  auto frameAt = [&](double shoulderFlexion) {
+    Data data(human);
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(human.variableCount());
+    s[human.variableIndex("jRightShoulder_roty")] = shoulderFlexion;  // negative: forward
+    forwardKinematics(human, data, Pose{}, s);
+    HumanFrame f(23);
+    for (int i = 0; i < 23; ++i)
+      f.orientations[i] =
+          Quaternion(updateFramePlacement(human, data, human.frameIndex(motion.segments[i])).R);
+    return f;
+  };
+  motion.calibrationFrames.emplace_back("npose", frameAt(0.0));
+  motion.frames.push_back(frameAt(-1.2));
+  const LinkMap map = resolveMapping(file, icub, motion);
+  DefaultRetargeter rt(icub, map);
+  rt.initialize(motion.frames[0]);
+  Data data(icub);
+  forwardKinematics(icub, data, rt.basePose(), rt.jointPositions());
+  const Vector3 hand = updateFramePlacement(icub, data, icub.frameIndex("r_hand")).p;
+  const Vector3 shoulder = updateFramePlacement(icub, data, icub.frameIndex("r_upper_arm")).p;
+  CAPTURE(hand.transpose(), shoulder.transpose());
+  CHECK(hand.x() < shoulder.x() - 0.1);                      // forward of iCub is −x
+  CHECK(rt.trackingErrors().maxCoeff() < 16.0 / 180 * kPi);  // 15° of elbow stop at most
+}
+
+TEST_CASE("iCub from CMU clips: each link within 0.5° of the static optimum of its frame",
+          "[mapping]") {
+  // Guards the streaming step against lag and against stopping short of the optimum: at sampled
+  // frames, the streamed posture's per-link errors are compared with the same tick iterated to
+  // convergence on that frame's targets held still, from the streamed posture (the optimum the
+  // stream is heading for; iterating with big steps instead may jump to another basin of this
+  // non-convex problem, a different question).
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping iCub");
+    return;
+  }
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
+  const Model icub =
+      loadUrdf((test::sharedData() / "robots/icub/iCubGazeboV2_5.urdf").string(), Base::Floating);
+  // 10_02_daz (kick) and 131_03 (hops) are measured and printed but not asserted: on them the
+  // stream ends up to 9° and 14° above the converged optimum on some link (open in issue 5).
+  for (const char* clip : {"13_26.bvh", "02_01.bvh", "10_02_daz.bvh", "131_03.bvh"}) {
+    const bool asserted = std::string(clip) == "13_26.bvh" || std::string(clip) == "02_01.bvh";
+    const Motion motion = readBvh((test::sharedData() / "motions/bvh" / clip).string());
+    const LinkMap map = resolveMapping(file, icub, motion);
+    DefaultRetargeter rt(icub, map);
+    rt.initialize(motion.frames.front());
+    double worst = 0;
+    for (std::size_t k = 1; k < std::min<std::size_t>(motion.frames.size(), 600); ++k) {
+      REQUIRE(rt.setTargets(motion.frames[k]) == Status::Ok);
+      REQUIRE(rt.step(motion.frames[k].time - motion.frames[k - 1].time) == Status::Ok);
+      if (k % 50 != 0) continue;
+      const Eigen::VectorXd streamed = rt.trackingErrors();
+      DefaultRetargeter still = rt;
+      HumanFrame held = motion.frames[k];
+      for (Vector3& w : held.angularVelocities) w.setZero();
+      const double dt = motion.frames[k].time - motion.frames[k - 1].time;
+      for (int it = 0; it < 500; ++it) {  // the same tick, iterated: the nearest optimum
+        still.setTargets(held);
+        still.step(dt);
+      }
+      const Eigen::VectorXd optimum = still.trackingErrors();
+      worst = std::max(worst, (streamed - optimum).maxCoeff());
+    }
+    std::printf("%-14s onto iCub: worst per-link error above the static optimum %.3f deg\n", clip,
+                worst * 180 / kPi);
+    CAPTURE(clip, worst * 180 / kPi);
+    if (asserted) CHECK(worst * 180 / kPi < 0.5);
   }
 }

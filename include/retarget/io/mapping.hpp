@@ -21,6 +21,9 @@
 //   joint_velocity_limit: 12.0     # one velocity limit for every joint, replacing the URDF's
 //                                  # (per-joint `joints` entries still win)
 //   regularization: 1.0e-4
+//   robot_forward: [-1, 0, 0]      # the base link's forward axis (default +x, as REP 103 has it;
+//                                  # iCub's root_link faces −x); calibration turns the person to
+//                                  # face the same way
 //
 // Unknown keys, duplicate entries and bad values are errors naming the file, the line and the
 // key; unknown robot links and human segments are reported when the map is resolved against a
@@ -69,6 +72,7 @@ struct MappingFile {
   std::map<std::string, JointOverride> joints;
   std::optional<double> jointVelocityLimit;
   std::optional<double> regularization;
+  Vector3 robotForward = Vector3::UnitX();
 };
 
 namespace detail {
@@ -169,7 +173,7 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
     throw Error(file + ": a mapping file is a YAML mapping (floating_base, links, ...)");
   y.onlyKeys(root,
              {"floating_base", "base", "links", "calibration", "joints", "joint_velocity_limit",
-              "regularization"},
+              "regularization", "robot_forward"},
              "mapping");
   MappingFile m;
   m.source = file;
@@ -275,6 +279,12 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
       m.joints[kv.first.as<std::string>()] = o;
     }
   }
+  if (root["robot_forward"]) {
+    const auto f = y.numbers(root["robot_forward"], 3, "robot_forward");
+    m.robotForward = Vector3(f[0], f[1], f[2]);
+    if (std::hypot(m.robotForward.x(), m.robotForward.y()) < 1e-6)
+      y.fail(root["robot_forward"], "'robot_forward' must not be vertical");
+  }
   if (root["joint_velocity_limit"]) {
     m.jointVelocityLimit = y.number(root["joint_velocity_limit"], "joint_velocity_limit");
     if (!(*m.jointVelocityLimit > 0))
@@ -358,6 +368,25 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     }
   Data data(robot);
   forwardKinematics(robot, data, Pose{}, s);
+  // Heading: turn the person (whose pelvis x axis is forward, in MVN and in BVH after the Z-up
+  // turn) to face where the robot's base faces in the calibration pose.
+  Matrix3 Y = Matrix3::Identity();
+  const int pelvis = motion.findSegment(file.baseLink >= 0 ? file.links[file.baseLink].human
+                                                           : std::string("Pelvis"));
+  if (pose && pelvis >= 0) {
+    Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+    for (const HumanFrame* f : window) {
+      Eigen::Vector4d q = f->orientations[pelvis].coeffs();
+      if (q.dot(window.front()->orientations[pelvis].coeffs()) < 0) q = -q;
+      sum += q;
+    }
+    const Vector3 human = Quaternion(Eigen::Vector4d(sum.normalized())).toRotationMatrix().col(0);
+    const Vector3 robotFront = data.oMb[0].R * file.robotForward;
+    const double turn =
+        std::atan2(robotFront.y(), robotFront.x()) - std::atan2(human.y(), human.x());
+    Y = axisAngle(Vector3::UnitZ(), turn);
+  }
+  map.robotWorld_R_humanWorld = Y;
   for (std::size_t i = 0; i < file.links.size(); ++i) {
     const MappingFile::Link& l = file.links[i];
     const std::string at = src + ":" + std::to_string(l.line) + ": ";
@@ -382,7 +411,7 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
       }
       const Quaternion mean(Eigen::Vector4d(sum.normalized()));
       const Matrix3 I_R_R = updateFramePlacement(robot, data, frame).R;
-      H_R_R = orthonormalize(mean.toRotationMatrix().transpose() * I_R_R);
+      H_R_R = orthonormalize((Y * mean.toRotationMatrix()).transpose() * I_R_R);
     }
     map.links.push_back({l.robot, segment, H_R_R, l.weight, l.gain});
   }

@@ -29,6 +29,12 @@ struct LinkMap {
   /// alignment done by Retargeter::initialize; −1: the mapped link on the robot's root body, if
   /// there is one.
   int headingLink = -1;
+  /// Rotation applied to every human datum (orientations, angular velocities, positions) before
+  /// it becomes a target: the human's world turned into the robot's. Calibration sets it to
+  /// the yaw that makes the person face where the robot faces (a person facing +x retargeted
+  /// onto a robot whose base faces −x, as iCub's does, must be turned by π, or "arm forward"
+  /// would become "arm backward").
+  Matrix3 robotWorld_R_humanWorld = Matrix3::Identity();
 
   /// Adds a link; the segment is added to `segments` when new. Returns the link's index.
   int add(const std::string& segment, const std::string& robotLink,

@@ -398,6 +398,11 @@ class Retargeter {
         l.depth += mapped[b];
       maxDepth_ = std::max(maxDepth_, l.depth);
     }
+    const Matrix3& W = map_.robotWorld_R_humanWorld;
+    if (!W.allFinite() || (W.transpose() * W - Matrix3::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+        W.determinant() <= 0.0)
+      throw Error(where + ": the link map's robotWorld_R_humanWorld is not a rotation matrix");
+    world_R_human_ = orthonormalize(W);
     if (map_.headingLink < -1 || map_.headingLink >= linkCount())
       throw Error(where + ": headingLink " + std::to_string(map_.headingLink) +
                   " is not a link map entry");
@@ -441,8 +446,10 @@ class Retargeter {
     if (valid != static_cast<bool>(targetValid_[i])) invalidTargets_ += valid ? -1 : 1;
     targetValid_[i] = valid;
     if (!valid) return Status::InvalidTarget;
-    rawR_[i] = I_R_H * links_[i].H_R_R;  // DESIGN §2.1: I_R*_R = I_R_H · H_R_R
-    omegaRaw_[i] = I_omega_H;            // ω* = I_ω_H: a constant right factor keeps world ω
+    // DESIGN §2.1: I_R*_R = I_R_H · H_R_R, with the human's world turned into the robot's; ω* =
+    // I_ω_H (a constant right factor keeps world ω), turned the same way.
+    rawR_[i] = world_R_human_ * I_R_H * links_[i].H_R_R;
+    omegaRaw_[i] = world_R_human_ * I_omega_H;
     targetR_[i] = heading_ * rawR_[i];
     omegaStar_[i] = heading_ * omegaRaw_[i];
     return Status::Ok;
@@ -618,7 +625,8 @@ class Retargeter {
   Eigen::VectorXd s_, previous_, nu_, errors_;
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
-  std::vector<Matrix3> rawR_, targetR_;  // I_R_H · H_R_R; heading_ · that
+  Matrix3 world_R_human_ = Matrix3::Identity();  // LinkMap::robotWorld_R_humanWorld
+  std::vector<Matrix3> rawR_, targetR_;          // I_R_H · H_R_R; heading_ · that
   std::vector<Vector3> omegaRaw_, omegaStar_;
   std::vector<char> targetValid_;
   int invalidTargets_ = 0;
