@@ -1,0 +1,26 @@
+# Atlas (DRC, Drake atlas_convex_hull.urdf), from Xsens MVN segments or BVH. At zero Atlas holds
+# its arms out sideways (a T-pose); shoulder x ∓π/2 lowers them (N-pose).
+floating_base: true
+base: {human: Pelvis, robot: pelvis}
+links:
+  - {human: T8, robot: utorso}
+  - {human: Head, robot: head}
+  - {human: RightShoulder, robot: r_clav, optional: true}
+  - {human: RightUpperArm, robot: r_uarm}
+  - {human: RightForeArm, robot: r_larm}
+  - {human: RightHand, robot: r_hand}
+  - {human: LeftShoulder, robot: l_clav, optional: true}
+  - {human: LeftUpperArm, robot: l_uarm}
+  - {human: LeftForeArm, robot: l_larm}
+  - {human: LeftHand, robot: l_hand}
+  - {human: RightUpperLeg, robot: r_uleg}
+  - {human: RightLowerLeg, robot: r_lleg}
+  - {human: RightFoot, robot: r_foot}
+  - {human: LeftUpperLeg, robot: l_uleg}
+  - {human: LeftLowerLeg, robot: l_lleg}
+  - {human: LeftFoot, robot: l_foot}
+calibration:   # ely π/2: Atlas's elbows then bend forward, as a person's do in these poses
+  - {frame: tpose, joints: {l_arm_ely: 1.5708, r_arm_ely: 1.5708}}
+  - {frame: identity, joints: {l_arm_ely: 1.5708, r_arm_ely: 1.5708}}
+  - {frame: npose, joints: {l_arm_shx: -1.5708, r_arm_shx: 1.5708, l_arm_ely: 1.5708,
+                            r_arm_ely: 1.5708}}
