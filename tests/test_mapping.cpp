@@ -316,3 +316,45 @@ TEST_CASE("iCub from CMU clips: each link within 0.5° of the static optimum of 
     if (asserted) CHECK(worst * 180 / kPi < 0.5);
   }
 }
+
+TEST_CASE("Fixed base: a person turning in place does not drag the arms round", "[mapping]") {
+  // Guards LinkMap::turnSegment: the pelvis's turning about the vertical is taken out of every
+  // frame for a robot that cannot turn; with remove_turning: false it is not.
+  const Model robot =
+      loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Fixed);
+  ProceduralHumanMotion person;
+  Motion motion = person.record(0.0, 100.0);  // the calibration frame and one frame
+  const HumanFrame still = person.frame(0.0);
+  motion.frames.clear();
+  for (int k = 0; k < 100; ++k) {  // the same posture, turning by up to 1 rad about z
+    HumanFrame f = still;
+    const Matrix3 turn = axisAngle(Vector3::UnitZ(), 0.01 * k);
+    for (int i = 0; i < f.segmentCount(); ++i) {
+      f.orientations[i] = Quaternion(turn * f.orientations[i].toRotationMatrix());
+      f.angularVelocities[i] = turn * f.angularVelocities[i] + Vector3(0, 0, 1.0);
+    }
+    f.time = 0.01 * k;
+    motion.frames.push_back(f);
+  }
+  const std::string links =
+      "links:\n  - {human: RightUpperArm, robot: r_upper_arm}\n  - {human: RightForeArm, robot: "
+      "r_forearm}\n  - {human: LeftUpperArm, robot: l_upper_arm}\ncalibration: {frame: npose}\n";
+  for (const bool remove : {true, false}) {
+    const MappingFile file = parseMapping(std::string("floating_base: false\n") +
+                                          (remove ? "" : "remove_turning: false\n") + links);
+    const LinkMap map = resolveMapping(file, robot, motion);
+    DefaultRetargeter rt(robot, map);
+    rt.initialize(motion.frames.front());
+    const Eigen::VectorXd first = rt.jointPositions();
+    for (std::size_t k = 1; k < motion.frames.size(); ++k) {
+      rt.setTargets(motion.frames[k]);
+      rt.step(0.01);
+    }
+    const double moved = (rt.jointPositions() - first).cwiseAbs().maxCoeff();
+    CAPTURE(remove, moved);
+    if (remove)
+      CHECK(moved < 1e-6);
+    else
+      CHECK(moved > 0.1);
+  }
+}

@@ -21,6 +21,8 @@
 //   joint_velocity_limit: 12.0     # one velocity limit for every joint, replacing the URDF's
 //                                  # (per-joint `joints` entries still win)
 //   regularization: 1.0e-4
+//   remove_turning: true           # fixed base: take the pelvis's turning out of every frame
+//                                  # (default true; a fixed robot cannot turn with the person)
 //   robot_forward: [-1, 0, 0]      # the base link's forward axis (default +x, as REP 103 has it;
 //                                  # iCub's root_link faces −x); calibration turns the person to
 //                                  # face the same way
@@ -73,6 +75,7 @@ struct MappingFile {
   std::optional<double> jointVelocityLimit;
   std::optional<double> regularization;
   Vector3 robotForward = Vector3::UnitX();
+  bool removeTurning = true;  // fixed base only
 };
 
 namespace detail {
@@ -173,7 +176,7 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
     throw Error(file + ": a mapping file is a YAML mapping (floating_base, links, ...)");
   y.onlyKeys(root,
              {"floating_base", "base", "links", "calibration", "joints", "joint_velocity_limit",
-              "regularization", "robot_forward"},
+              "regularization", "robot_forward", "remove_turning"},
              "mapping");
   MappingFile m;
   m.source = file;
@@ -278,6 +281,10 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
         y.fail(kv.second, "joint '" + kv.first.as<std::string>() + "': lower > upper");
       m.joints[kv.first.as<std::string>()] = o;
     }
+  }
+  if (root["remove_turning"]) {
+    if (m.floatingBase) y.fail(root["remove_turning"], "'remove_turning' is for a fixed base");
+    m.removeTurning = y.boolean(root["remove_turning"], "remove_turning");
   }
   if (root["robot_forward"]) {
     const auto f = y.numbers(root["robot_forward"], 3, "robot_forward");
@@ -387,6 +394,12 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     Y = axisAngle(Vector3::UnitZ(), turn);
   }
   map.robotWorld_R_humanWorld = Y;
+  if (!robot.floatingBase() && file.removeTurning && pelvis >= 0) {
+    // Hold the pelvis at the robot's forward heading (where calibration turned it).
+    const Vector3 robotFront = data.oMb[0].R * file.robotForward;
+    map.turnSegment = pelvis;
+    map.turnReferenceYaw = std::atan2(robotFront.y(), robotFront.x());
+  }
   for (std::size_t i = 0; i < file.links.size(); ++i) {
     const MappingFile::Link& l = file.links[i];
     const std::string at = src + ":" + std::to_string(l.line) + ": ";

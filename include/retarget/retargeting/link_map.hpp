@@ -35,6 +35,12 @@ struct LinkMap {
   /// onto a robot whose base faces −x, as iCub's does, must be turned by π, or "arm forward"
   /// would become "arm backward").
   Matrix3 robotWorld_R_humanWorld = Matrix3::Identity();
+  /// Fixed base: the segment (the pelvis) whose turning about the vertical setTargets takes out
+  /// of every frame — the robot cannot turn with the person, so a person who turns would
+  /// otherwise drag every arm target round; −1: none. The frame is turned so that this
+  /// segment's heading (its x axis, in the robot's world) stays at `turnReferenceYaw`.
+  int turnSegment = -1;
+  double turnReferenceYaw = 0.0;
 
   /// Adds a link; the segment is added to `segments` when new. Returns the link's index.
   int add(const std::string& segment, const std::string& robotLink,

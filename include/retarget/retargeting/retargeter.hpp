@@ -243,6 +243,7 @@ class Retargeter {
     Status status = Status::Ok;
     const int segments = frame.segmentCount();
     const bool haveVelocities = !frame.angularVelocities.empty();
+    updateTurn(frame);
     for (int i = 0; i < linkCount(); ++i) {
       const int seg = links_[i].segment;
       Status s = Status::InvalidTarget;
@@ -258,7 +259,8 @@ class Retargeter {
     if (bp.enabled) {
       if (bp.segment < static_cast<int>(frame.positions.size()) &&
           frame.positions[bp.segment].allFinite())
-        setBasePositionTarget(bp.scale * frame.positions[bp.segment] + bp.offset, Vector3::Zero());
+        setBasePositionTarget(bp.scale * (world_R_human_ * frame.positions[bp.segment]) + bp.offset,
+                              Vector3::Zero());
       else
         status = Status::InvalidTarget;
     }
@@ -448,11 +450,30 @@ class Retargeter {
     if (!valid) return Status::InvalidTarget;
     // DESIGN §2.1: I_R*_R = I_R_H · H_R_R, with the human's world turned into the robot's; ω* =
     // I_ω_H (a constant right factor keeps world ω), turned the same way.
-    rawR_[i] = world_R_human_ * I_R_H * links_[i].H_R_R;
-    omegaRaw_[i] = world_R_human_ * I_omega_H;
+    // A fixed base also takes the person's turning out (LinkMap::turnSegment).
+    rawR_[i] = turn_ * world_R_human_ * I_R_H * links_[i].H_R_R;
+    omegaRaw_[i] = turn_ * (world_R_human_ * I_omega_H - turnRate_);
     targetR_[i] = heading_ * rawR_[i];
     omegaStar_[i] = heading_ * omegaRaw_[i];
     return Status::Ok;
+  }
+
+  /// Fixed base with a turn segment: the yaw that holds that segment's heading at the reference,
+  /// and the segment's rate of turning (both in the robot's world). Unchanged when the segment
+  /// is missing, invalid or points straight up or down.
+  void updateTurn(const HumanFrame& frame) noexcept {
+    const int seg = map_.turnSegment;
+    if (model_.floatingBase() || seg < 0 || seg >= frame.segmentCount()) return;
+    const Quaternion& q = frame.orientations[seg];
+    const double norm = q.norm();
+    if (!std::isfinite(norm) || std::abs(norm - 1.0) > 0.1) return;
+    const Vector3 x = world_R_human_ * (Quaternion(q.coeffs() / norm) * Vector3::UnitX());
+    if (std::hypot(x.x(), x.y()) < 1e-3) return;
+    turn_ = axisAngle(Vector3::UnitZ(), map_.turnReferenceYaw - std::atan2(x.y(), x.x()));
+    turnRate_.setZero();
+    if (seg < static_cast<int>(frame.angularVelocities.size()) &&
+        frame.angularVelocities[seg].allFinite())
+      turnRate_.z() = (world_R_human_ * frame.angularVelocities[seg]).z();
   }
 
   std::string firstInvalidTarget() const {
@@ -626,7 +647,9 @@ class Retargeter {
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
   Matrix3 world_R_human_ = Matrix3::Identity();  // LinkMap::robotWorld_R_humanWorld
-  std::vector<Matrix3> rawR_, targetR_;          // I_R_H · H_R_R; heading_ · that
+  Matrix3 turn_ = Matrix3::Identity();           // fixed base: the person's turning, undone
+  Vector3 turnRate_ = Vector3::Zero();
+  std::vector<Matrix3> rawR_, targetR_;  // I_R_H · H_R_R; heading_ · that
   std::vector<Vector3> omegaRaw_, omegaStar_;
   std::vector<char> targetValid_;
   int invalidTargets_ = 0;
