@@ -358,3 +358,30 @@ TEST_CASE("Fixed base: a person turning in place does not drag the arms round", 
       CHECK(moved > 0.1);
   }
 }
+
+TEST_CASE("Every recording onto iCub, NAO, Atlas, Baxter: no NaN, limits hold, errors reported",
+          "[mapping]") {
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping the recordings");
+    return;
+  }
+  const auto robots = test::sharedData() / "robots";
+  const auto motions = test::sharedData() / "motions";
+  const std::vector<std::pair<std::string, std::string>> targets = {
+      {"icub/iCubGazeboV2_5.urdf", "icub.yaml"},
+      {"nao/nao_V50.urdf", "nao.yaml"},
+      {"atlas/atlas_convex_hull.urdf", "atlas.yaml"},
+      {"baxter/baxter.urdf", "baxter.yaml"}};
+  for (const auto& [urdf, config] : targets) {
+    std::printf("%-12s", config.c_str());
+    for (const char* clip :
+         {"mvnx/test_mocap.mvnx", "mvnx/Meri-020.mvnx", "bvh/02_01.bvh", "bvh/05_06.bvh",
+          "bvh/13_26.bvh", "bvh/05_14_daz.bvh", "bvh/10_02_daz.bvh", "bvh/13_32_daz.bvh",
+          "bvh/16_36_daz.bvh", "bvh/131_03.bvh"}) {
+      CAPTURE(config, clip);
+      // meanErrorDegrees checks: no NaN, every joint inside its limits, every step Ok.
+      std::printf(" %6.2f", meanErrorDegrees((robots / urdf).string(), config, motions / clip));
+    }
+    std::printf("  (mean link error, degrees)\n");
+  }
+}
