@@ -609,10 +609,12 @@ class ActiveSet {
   void solveEqualityProblem(const QpProblem& p) {
     residualCurrent_ = false;
     // Right-hand sides with the fixed variables moved over: a = −(g + H x_B)_F,
-    // c = b_E − A_E x_B, where x_B is x with its free entries zeroed. One dense product with H
-    // (contiguous) is cheaper than gathering H_FB entry by entry.
+    // c = b_E − A_E x_B, where x_B is x with its free entries zeroed. H x_B is a sum of the
+    // fixed variables' columns (contiguous), a fraction of a full product.
     for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] = 0.0;
-    residual_.noalias() = p.H * x_;
+    residual_.setZero();
+    for (int i = 0; i < n_; ++i)
+      if (state_[i] != BoundState::Free && x_[i] != 0.0) residual_.noalias() += x_[i] * p.H.col(i);
     for (int k = 0; k < nF_; ++k) {
       const int f = freeIdx_[k];
       baseA_[k] = -(p.g[f] + residual_[f]);

@@ -405,6 +405,7 @@ class Retargeter {
         W.determinant() <= 0.0)
       throw Error(where + ": the link map's robotWorld_R_humanWorld is not a rotation matrix");
     world_R_human_ = orthonormalize(W);
+    left_ = world_R_human_;
     if (map_.headingLink < -1 || map_.headingLink >= linkCount())
       throw Error(where + ": headingLink " + std::to_string(map_.headingLink) +
                   " is not a link map entry");
@@ -450,11 +451,17 @@ class Retargeter {
     if (!valid) return Status::InvalidTarget;
     // DESIGN §2.1: I_R*_R = I_R_H · H_R_R, with the human's world turned into the robot's; ω* =
     // I_ω_H (a constant right factor keeps world ω), turned the same way.
-    // A fixed base also takes the person's turning out (LinkMap::turnSegment).
-    rawR_[i] = turn_ * world_R_human_ * I_R_H * links_[i].H_R_R;
+    // A fixed base also takes the person's turning out (LinkMap::turnSegment). left_ folds
+    // turn · world_R_human (one product per frame, not per link).
+    rawR_[i] = left_ * I_R_H * links_[i].H_R_R;
     omegaRaw_[i] = turn_ * (world_R_human_ * I_omega_H - turnRate_);
-    targetR_[i] = heading_ * rawR_[i];
-    omegaStar_[i] = heading_ * omegaRaw_[i];
+    if (headingIsIdentity_) {
+      targetR_[i] = rawR_[i];
+      omegaStar_[i] = omegaRaw_[i];
+    } else {
+      targetR_[i] = heading_ * rawR_[i];
+      omegaStar_[i] = heading_ * omegaRaw_[i];
+    }
     return Status::Ok;
   }
 
@@ -470,6 +477,7 @@ class Retargeter {
     const Vector3 x = world_R_human_ * (Quaternion(q.coeffs() / norm) * Vector3::UnitX());
     if (std::hypot(x.x(), x.y()) < 1e-3) return;
     turn_ = axisAngle(Vector3::UnitZ(), map_.turnReferenceYaw - std::atan2(x.y(), x.x()));
+    left_ = turn_ * world_R_human_;
     turnRate_.setZero();
     if (seg < static_cast<int>(frame.angularVelocities.size()) &&
         frame.angularVelocities[seg].allFinite())
@@ -504,6 +512,7 @@ class Retargeter {
       // The rotation about z closest to R_robot · R*ᵀ turns the human onto the robot.
       const Matrix3 d = linkOrientation(h) * rawR_[h].transpose();
       heading_ = axisAngle(Vector3::UnitZ(), std::atan2(d(1, 0) - d(0, 1), d(0, 0) + d(1, 1)));
+      headingIsIdentity_ = false;
       for (std::size_t i = 0; i < links_.size(); ++i) {
         targetR_[i] = heading_ * rawR_[i];
         omegaStar_[i] = heading_ * omegaRaw_[i];
@@ -648,6 +657,8 @@ class Retargeter {
   Matrix3 heading_ = Matrix3::Identity();
   Matrix3 world_R_human_ = Matrix3::Identity();  // LinkMap::robotWorld_R_humanWorld
   Matrix3 turn_ = Matrix3::Identity();           // fixed base: the person's turning, undone
+  Matrix3 left_ = Matrix3::Identity();           // turn_ · world_R_human_
+  bool headingIsIdentity_ = true;
   Vector3 turnRate_ = Vector3::Zero();
   std::vector<Matrix3> rawR_, targetR_;  // I_R_H · H_R_R; heading_ · that
   std::vector<Vector3> omegaRaw_, omegaStar_;
