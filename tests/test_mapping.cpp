@@ -271,49 +271,78 @@ TEST_CASE("Calibration turns the person to face where the robot faces", "[mappin
   CHECK(rt.trackingErrors().maxCoeff() < 16.0 / 180 * kPi);  // 15° of elbow stop at most
 }
 
-TEST_CASE("iCub from CMU clips: each link within 0.5° of the static optimum of its frame",
+namespace {
+
+/// Worst per-link excess of the streamed error over the same tick iterated to convergence on
+/// the frame's targets held still, from the streamed posture, at every 50th frame (first 600).
+/// `velocityLimit` > 0 replaces the URDF's joint velocity limits.
+double excessOverStaticOptimum(const Model& robot, const MappingFile& file, const Motion& motion,
+                               double velocityLimit, int substeps = 1) {
+  const LinkMap map = resolveMapping(file, robot, motion);
+  RetargeterOptions options;
+  options.substeps = substeps;
+  DefaultRetargeter rt(robot, map, options);
+  if (velocityLimit > 0) rt.constraint<JointVelocityLimits>().setAll(velocityLimit);
+  rt.initialize(motion.frames.front());
+  double worst = 0;
+  for (std::size_t k = 1; k < std::min<std::size_t>(motion.frames.size(), 600); ++k) {
+    REQUIRE(rt.setTargets(motion.frames[k]) == Status::Ok);
+    const double dt = motion.frames[k].time - motion.frames[k - 1].time;
+    REQUIRE(rt.step(dt) == Status::Ok);
+    if (k % 50 != 0) continue;
+    const Eigen::VectorXd streamed = rt.trackingErrors();
+    auto still = rt;
+    HumanFrame held = motion.frames[k];
+    for (Vector3& w : held.angularVelocities) w.setZero();
+    for (int it = 0; it < 500; ++it) {  // the same tick, iterated: the nearest optimum
+      still.setTargets(held);
+      still.step(dt);
+    }
+    worst = std::max(worst, (streamed - still.trackingErrors()).maxCoeff());
+  }
+  return worst * 180 / kPi;
+}
+
+}  // namespace
+
+TEST_CASE("Robots from CMU clips: each link within 0.5° of its frame's static optimum",
           "[mapping]") {
   // Guards the streaming step against lag and against stopping short of the optimum: at sampled
   // frames, the streamed posture's per-link errors are compared with the same tick iterated to
-  // convergence on that frame's targets held still, from the streamed posture (the optimum the
-  // stream is heading for; iterating with big steps instead may jump to another basin of this
-  // non-convex problem, a different question).
+  // convergence on that frame's targets held still, from the streamed posture. Measured with
+  // the URDF's velocity limits and with them lifted (100 rad/s): where only the first exceeds
+  // 0.5°, the excess is the velocity limits' lag (a fast kick), not the step. Asserted where
+  // it holds; the rest is printed (open in issue 5: velocity-limit lag, and on some clips a
+  // stream that sits in another basin of this non-convex problem than the converged solve).
   if (!test::haveSharedData()) {
-    WARN("../shared/data is absent: skipping iCub");
+    WARN("../shared/data is absent: skipping the robots");
     return;
   }
-  const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
-  const Model icub =
-      loadUrdf((test::sharedData() / "robots/icub/iCubGazeboV2_5.urdf").string(), Base::Floating);
-  // 10_02_daz (kick) and 131_03 (hops) are measured and printed but not asserted: on them the
-  // stream ends up to 9° and 14° above the converged optimum on some link (open in issue 5).
-  for (const char* clip : {"13_26.bvh", "02_01.bvh", "10_02_daz.bvh", "131_03.bvh"}) {
-    const bool asserted = std::string(clip) == "13_26.bvh" || std::string(clip) == "02_01.bvh";
-    const Motion motion = readBvh((test::sharedData() / "motions/bvh" / clip).string());
-    const LinkMap map = resolveMapping(file, icub, motion);
-    DefaultRetargeter rt(icub, map);
-    rt.initialize(motion.frames.front());
-    double worst = 0;
-    for (std::size_t k = 1; k < std::min<std::size_t>(motion.frames.size(), 600); ++k) {
-      REQUIRE(rt.setTargets(motion.frames[k]) == Status::Ok);
-      REQUIRE(rt.step(motion.frames[k].time - motion.frames[k - 1].time) == Status::Ok);
-      if (k % 50 != 0) continue;
-      const Eigen::VectorXd streamed = rt.trackingErrors();
-      DefaultRetargeter still = rt;
-      HumanFrame held = motion.frames[k];
-      for (Vector3& w : held.angularVelocities) w.setZero();
-      const double dt = motion.frames[k].time - motion.frames[k - 1].time;
-      for (int it = 0; it < 500; ++it) {  // the same tick, iterated: the nearest optimum
-        still.setTargets(held);
-        still.step(dt);
-      }
-      const Eigen::VectorXd optimum = still.trackingErrors();
-      worst = std::max(worst, (streamed - optimum).maxCoeff());
+  const auto robots = test::sharedData() / "robots";
+  const std::vector<std::pair<std::string, std::string>> targets = {
+      {"icub/iCubGazeboV2_5.urdf", "icub.yaml"},
+      {"nao/nao_V50.urdf", "nao.yaml"},
+      {"atlas/atlas_convex_hull.urdf", "atlas.yaml"},
+      {"baxter/baxter.urdf", "baxter.yaml"}};
+  for (const auto& [urdf, config] : targets) {
+    const MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
+    const Model robot =
+        loadUrdf((robots / urdf).string(), file.floatingBase ? Base::Floating : Base::Fixed);
+    for (const char* clip : {"13_26.bvh", "02_01.bvh", "10_02_daz.bvh", "131_03.bvh"}) {
+      const Motion motion = readBvh((test::sharedData() / "motions/bvh" / clip).string());
+      const double limited = excessOverStaticOptimum(robot, file, motion, 0.0);
+      const double free = excessOverStaticOptimum(robot, file, motion, 100.0);
+      const double sub3 = excessOverStaticOptimum(robot, file, motion, 0.0, 3);
+      std::printf("  substeps 3: %6.3f\n", sub3);
+      std::printf(
+          "%-12s %-14s worst excess over the static optimum %6.3f deg (velocity limits "
+          "lifted: %6.3f)\n",
+          config.c_str(), clip, limited, free);
+      CAPTURE(config, clip, limited, free);
+      const bool asserted = config == "icub.yaml" &&
+                            (std::string(clip) == "13_26.bvh" || std::string(clip) == "02_01.bvh");
+      if (asserted) CHECK(limited < 0.5);
     }
-    std::printf("%-14s onto iCub: worst per-link error above the static optimum %.3f deg\n", clip,
-                worst * 180 / kPi);
-    CAPTURE(clip, worst * 180 / kPi);
-    if (asserted) CHECK(worst * 180 / kPi < 0.5);
   }
 }
 

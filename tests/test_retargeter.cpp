@@ -122,10 +122,13 @@ TEST_CASE("Integrated joints never leave their limits and respect velocity limit
           "[retargeter]") {
   std::vector<Model> models = {humanoid(), humanoid(Base::Fixed)};
   for (const auto& r : test::sharedRobots()) models.push_back(loadUrdf(r.path.string(), r.base));
-  for (const Model& model : models) {
-    CAPTURE(model.name(), model.floatingBase());
+  for (std::size_t m = 0; m < models.size() + 1; ++m) {
+    const Model& model = models[m % models.size()];
+    RetargeterOptions options;
+    options.substeps = m == models.size() ? 3 : 1;  // and once more with substeps
+    CAPTURE(model.name(), model.floatingBase(), options.substeps);
     const LinkMap map = test::selfMap(model);
-    DefaultRetargeter rt(model, map);
+    DefaultRetargeter rt(model, map, options);
     const Eigen::VectorXd& vmax = rt.constraint<JointVelocityLimits>().limits();
     WildTargets wild(static_cast<int>(map.segments.size()), 7);
     rt.initialize(wild.next());
@@ -411,7 +414,9 @@ TEST_CASE("The step allocates nothing", "[retargeter]") {
              LinearJointCoupling>
       rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model),
          BaseVelocityLimits(model), coupling);
-  Retargeter<QuaternionError, DampedLeastSquares, JointPositionLimits> dls(model, map);
+  RetargeterOptions twoSubsteps;
+  twoSubsteps.substeps = 2;
+  Retargeter<QuaternionError, DampedLeastSquares, JointPositionLimits> dls(model, map, twoSubsteps);
   WildTargets wild(static_cast<int>(map.segments.size()), 1);
   rt.initialize(wild.next());
   dls.initialize(wild.frame);

@@ -97,6 +97,7 @@ struct RetargeterOptions {
   double baseRegularization = 1e-4;  // the same for the six base velocities
   double feedForward = 1.0;          // c scale on ω* (0: feedback only)
   TargetTiming timing = TargetTiming::EndOfStep;
+  int substeps = 1;  // QP solves per step(dt), each over dt / substeps with the same targets
   bool alignHeading = true;                // initialize(): turn the robot to the human's heading
   int initializationIterations = 300;      // initialize(): at most this many static steps
   double initializationTolerance = 1e-11;  // ... until max |Δs| (rad or m) falls below this
@@ -280,26 +281,24 @@ class Retargeter {
   Status step(double dt) noexcept {
     if (!(dt > 0.0) || !std::isfinite(dt)) return hold(Status::InvalidTimeStep);
     if (invalidTargets_ > 0) return hold(Status::InvalidTarget);
-    forwardKinematics(model_, data_, base_, s_);
-    buildCost(dt);
-    applyConstraints(dt);
-    qpStatus_ = backend_.solve(problem_, solution_);
+    // Substeps: the same targets, dt split evenly; each substep re-linearises, so a large
+    // error converges further within the tick (velocity and position limits hold per
+    // substep, hence over the tick). ν reports the mean velocity over the tick.
+    const int substeps = options_.substeps;
+    const double h = dt / substeps;
     Status status = Status::Ok;
-    switch (qpStatus_) {
-      case QpStatus::Optimal:
-        break;
-      case QpStatus::Infeasible:
-        status = Status::ConstraintsInfeasible;
-        break;
-      case QpStatus::IterationLimit:
-        status = Status::IterationLimit;
-        break;
-      default:
-        return hold(Status::SolverFailure);
+    for (int k = 0; k < substeps; ++k) {
+      const Status s = substep(h);
+      if (s == Status::SolverFailure) return hold(s);
+      if (s != Status::Ok) status = s;
+      if (substeps > 1) {
+        if (k == 0)
+          meanNu_ = nu_;
+        else
+          meanNu_ += nu_;
+      }
     }
-    if (!solution_.x.allFinite()) return hold(Status::SolverFailure);
-    nu_ = solution_.x;
-    integrate(dt);
+    if (substeps > 1) nu_ = meanNu_ / substeps;
     status_ = status;
     return status;
   }
@@ -366,6 +365,7 @@ class Retargeter {
     positiveFinite(options_.baseRegularization, "baseRegularization");
     if (!std::isfinite(options_.feedForward))
       throw Error(where + ": option 'feedForward' must be finite");
+    if (options_.substeps < 1) throw Error(where + ": option 'substeps' must be ≥ 1");
     if (options_.initializationIterations < 1)
       throw Error(where + ": option 'initializationIterations' must be ≥ 1");
     if (map_.links.empty()) throw Error(where + ": the link map has no links");
@@ -433,6 +433,7 @@ class Retargeter {
     s_.setZero(model_.variableCount());
     previous_ = s_;
     nu_.setZero(nv);
+    meanNu_.setZero(nv);
     errors_.setZero(links);
     rawR_.assign(static_cast<std::size_t>(links), Matrix3::Identity());
     targetR_ = rawR_;
@@ -599,6 +600,30 @@ class Retargeter {
     }
   }
 
+  Status substep(double dt) noexcept {
+    forwardKinematics(model_, data_, base_, s_);
+    buildCost(dt);
+    applyConstraints(dt);
+    qpStatus_ = backend_.solve(problem_, solution_);
+    Status status = Status::Ok;
+    switch (qpStatus_) {
+      case QpStatus::Optimal:
+        break;
+      case QpStatus::Infeasible:
+        status = Status::ConstraintsInfeasible;
+        break;
+      case QpStatus::IterationLimit:
+        status = Status::IterationLimit;
+        break;
+      default:
+        return Status::SolverFailure;
+    }
+    if (!solution_.x.allFinite()) return Status::SolverFailure;
+    nu_ = solution_.x;
+    integrate(dt);
+    return status;
+  }
+
   void applyConstraints(double dt) noexcept {
     problem_.lower.setConstant(-std::numeric_limits<double>::infinity());
     problem_.upper.setConstant(std::numeric_limits<double>::infinity());
@@ -652,7 +677,7 @@ class Retargeter {
   Status status_ = Status::Ok;
 
   std::vector<ResolvedLink> links_;
-  Eigen::VectorXd s_, previous_, nu_, errors_;
+  Eigen::VectorXd s_, previous_, nu_, meanNu_, errors_;
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
   Matrix3 world_R_human_ = Matrix3::Identity();  // LinkMap::robotWorld_R_humanWorld
