@@ -14,6 +14,7 @@
 
 #include "retarget/lie/random.hpp"
 #include "retarget/model/model.hpp"
+#include "retarget/retargeting/human_frame.hpp"
 
 namespace retarget::bench {
 
@@ -24,30 +25,6 @@ struct Robot {
   std::vector<std::string> mappedLinks;
 };
 
-inline const std::vector<std::string> kMvnSegments = {"Pelvis",
-                                                      "L5",
-                                                      "L3",
-                                                      "T12",
-                                                      "T8",
-                                                      "Neck",
-                                                      "Head",
-                                                      "RightShoulder",
-                                                      "RightUpperArm",
-                                                      "RightForeArm",
-                                                      "RightHand",
-                                                      "LeftShoulder",
-                                                      "LeftUpperArm",
-                                                      "LeftForeArm",
-                                                      "LeftHand",
-                                                      "RightUpperLeg",
-                                                      "RightLowerLeg",
-                                                      "RightFoot",
-                                                      "RightToe",
-                                                      "LeftUpperLeg",
-                                                      "LeftLowerLeg",
-                                                      "LeftFoot",
-                                                      "LeftToe"};
-
 /// Shipped robots always; shared ones when ../shared/data is present.
 inline std::vector<Robot> robots() {
   const std::filesystem::path src = RETARGET_SOURCE_DIR, shared = RETARGET_SHARED_DATA;
@@ -57,7 +34,7 @@ inline std::vector<Robot> robots() {
       "r_upper_leg", "l_lower_leg", "r_lower_leg", "l_foot",      "r_foot"};
   std::vector<Robot> out = {
       {"humanoid", src / "models/retarget_humanoid.urdf", Base::Floating, icubStyle},
-      {"human", src / "models/retarget_human.urdf", Base::Floating, kMvnSegments}};
+      {"human", src / "models/retarget_human.urdf", Base::Floating, mvnSegmentNames()}};
   if (!std::filesystem::is_directory(shared / "robots")) return out;
   const auto r = shared / "robots";
   out.push_back({"icub", r / "icub/iCubGazeboV2_5.urdf", Base::Floating, icubStyle});
@@ -78,7 +55,8 @@ inline std::vector<Robot> robots() {
                  {"head", "left_upper_shoulder", "right_upper_shoulder", "left_upper_elbow",
                   "right_upper_elbow", "left_lower_forearm", "right_lower_forearm", "left_hand",
                   "right_hand"}});
-  out.push_back({"human66", r / "human/humanSubject01_66dof.urdf", Base::Floating, kMvnSegments});
+  out.push_back(
+      {"human66", r / "human/humanSubject01_66dof.urdf", Base::Floating, mvnSegmentNames()});
   return out;
 }
 

@@ -71,30 +71,7 @@ TEST_CASE("URDF writer round-trips a description", "[generators][urdf]") {
 
 TEST_CASE("human model: 23 MVN segments, 66 DoF, proportions from height", "[generators]") {
   const Model human = buildModel(humanDescription(), Base::Floating);
-  const char* segments[] = {"Pelvis",
-                            "L5",
-                            "L3",
-                            "T12",
-                            "T8",
-                            "Neck",
-                            "Head",
-                            "RightShoulder",
-                            "RightUpperArm",
-                            "RightForeArm",
-                            "RightHand",
-                            "LeftShoulder",
-                            "LeftUpperArm",
-                            "LeftForeArm",
-                            "LeftHand",
-                            "RightUpperLeg",
-                            "RightLowerLeg",
-                            "RightFoot",
-                            "RightToe",
-                            "LeftUpperLeg",
-                            "LeftLowerLeg",
-                            "LeftFoot",
-                            "LeftToe"};
-  for (const char* s : segments) CHECK(human.findFrame(s) >= 0);
+  for (const std::string& s : mvnSegmentNames()) CHECK(human.findFrame(s) >= 0);
   CHECK(human.variableCount() == 66);
   CHECK(human.findVariable("jRightC7Shoulder_rotx") >= 0);
   CHECK(human.totalMass() == Approx(70.0).epsilon(1e-12));

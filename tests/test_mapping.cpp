@@ -273,6 +273,14 @@ TEST_CASE("Calibration turns the person to face where the robot faces", "[mappin
 
 namespace {
 
+/// The shared robots other than the human models, with their shipped mapping files.
+std::vector<std::pair<std::string, std::string>> sharedRobotMappings() {
+  return {{"icub/iCubGazeboV2_5.urdf", "icub.yaml"},
+          {"nao/nao_V50.urdf", "nao.yaml"},
+          {"atlas/atlas_convex_hull.urdf", "atlas.yaml"},
+          {"baxter/baxter.urdf", "baxter.yaml"}};
+}
+
 /// Worst per-link excess of the streamed error over the same tick iterated to convergence on
 /// the frame's targets held still, from the streamed posture, at every 50th frame (first 600).
 /// `velocityLimit` > 0 replaces the URDF's joint velocity limits.
@@ -319,12 +327,7 @@ TEST_CASE("Robots from CMU clips: each link within 0.5° of its frame's static o
     return;
   }
   const auto robots = test::sharedData() / "robots";
-  const std::vector<std::pair<std::string, std::string>> targets = {
-      {"icub/iCubGazeboV2_5.urdf", "icub.yaml"},
-      {"nao/nao_V50.urdf", "nao.yaml"},
-      {"atlas/atlas_convex_hull.urdf", "atlas.yaml"},
-      {"baxter/baxter.urdf", "baxter.yaml"}};
-  for (const auto& [urdf, config] : targets) {
+  for (const auto& [urdf, config] : sharedRobotMappings()) {
     const MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
     const Model robot =
         loadUrdf((robots / urdf).string(), file.floatingBase ? Base::Floating : Base::Fixed);
@@ -396,12 +399,7 @@ TEST_CASE("Every recording onto iCub, NAO, Atlas, Baxter: no NaN, limits hold, e
   }
   const auto robots = test::sharedData() / "robots";
   const auto motions = test::sharedData() / "motions";
-  const std::vector<std::pair<std::string, std::string>> targets = {
-      {"icub/iCubGazeboV2_5.urdf", "icub.yaml"},
-      {"nao/nao_V50.urdf", "nao.yaml"},
-      {"atlas/atlas_convex_hull.urdf", "atlas.yaml"},
-      {"baxter/baxter.urdf", "baxter.yaml"}};
-  for (const auto& [urdf, config] : targets) {
+  for (const auto& [urdf, config] : sharedRobotMappings()) {
     std::printf("%-12s", config.c_str());
     for (const char* clip :
          {"mvnx/test_mocap.mvnx", "mvnx/Meri-020.mvnx", "bvh/02_01.bvh", "bvh/05_06.bvh",

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "retarget/io/detail/read_file.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/lie/so3.hpp"
 
@@ -348,14 +349,7 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
 }
 
 inline Motion readBvh(const std::string& path, const BvhOptions& options = {}) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw Error(path + ": cannot open");
-  std::string text;
-  char buffer[1 << 16];
-  for (std::size_t got; (got = std::fread(buffer, 1, sizeof buffer, f)) > 0;)
-    text.append(buffer, got);
-  std::fclose(f);
-  return readBvhString(text, path, options);
+  return readBvhString(detail::readTextFile(path), path, options);
 }
 
 }  // namespace retarget

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "retarget/core/error.hpp"
+#include "retarget/io/detail/read_file.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
 #include "retarget/retargeting/link_map.hpp"
@@ -159,6 +160,18 @@ inline Matrix3 parseRotation(const YamlContext& y, const YAML::Node& node) {
       R.determinant() <= 0)
     y.fail(node["matrix"], "matrix (row-major) is not a rotation");
   return R;
+}
+
+/// Mean orientation of one segment over a window of frames: the sign-aligned quaternion mean
+/// (q and −q are one rotation), enough for the nearby samples of a calibration window.
+inline Quaternion meanOrientation(const std::vector<const HumanFrame*>& window, int segment) {
+  const Eigen::Vector4d reference = window.front()->orientations[segment].coeffs();
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (const HumanFrame* f : window) {
+    const Eigen::Vector4d q = f->orientations[segment].coeffs();
+    sum += q.dot(reference) < 0 ? Eigen::Vector4d(-q) : q;
+  }
+  return Quaternion(Eigen::Vector4d(sum.normalized()));
 }
 
 }  // namespace detail
@@ -305,14 +318,7 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
 }
 
 inline MappingFile loadMapping(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw Error(path + ": cannot open");
-  std::string text;
-  char buffer[1 << 14];
-  for (std::size_t got; (got = std::fread(buffer, 1, sizeof buffer, f)) > 0;)
-    text.append(buffer, got);
-  std::fclose(f);
-  return parseMapping(text, path);
+  return parseMapping(detail::readTextFile(path), path);
 }
 
 /// The link map for one robot and one motion: segment names resolved against the motion, robot
@@ -381,13 +387,7 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
   const int pelvis = motion.findSegment(file.baseLink >= 0 ? file.links[file.baseLink].human
                                                            : std::string("Pelvis"));
   if (pose && pelvis >= 0) {
-    Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-    for (const HumanFrame* f : window) {
-      Eigen::Vector4d q = f->orientations[pelvis].coeffs();
-      if (q.dot(window.front()->orientations[pelvis].coeffs()) < 0) q = -q;
-      sum += q;
-    }
-    const Vector3 human = Quaternion(Eigen::Vector4d(sum.normalized())).toRotationMatrix().col(0);
+    const Vector3 human = detail::meanOrientation(window, pelvis).toRotationMatrix().col(0);
     const Vector3 robotFront = data.oMb[0].R * file.robotForward;
     const double turn =
         std::atan2(robotFront.y(), robotFront.x()) - std::atan2(human.y(), human.x());
@@ -414,15 +414,7 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     if (l.rotation) {
       H_R_R = *l.rotation;
     } else {
-      // Average of the human orientation over the window (sign-aligned quaternion mean).
-      Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-      const Eigen::Vector4d reference = window.front()->orientations[segment].coeffs();
-      for (const HumanFrame* f : window) {
-        Eigen::Vector4d q = f->orientations[segment].coeffs();
-        if (q.dot(reference) < 0) q = -q;
-        sum += q;
-      }
-      const Quaternion mean(Eigen::Vector4d(sum.normalized()));
+      const Quaternion mean = detail::meanOrientation(window, segment);
       const Matrix3 I_R_R = updateFramePlacement(robot, data, frame).R;
       H_R_R = orthonormalize((Y * mean.toRotationMatrix()).transpose() * I_R_R);
     }

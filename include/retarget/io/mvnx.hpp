@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "retarget/io/detail/read_file.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/lie/so3.hpp"
 
@@ -156,14 +157,7 @@ inline Motion readMvnxString(const std::string& xml, const std::string& file = "
 }
 
 inline Motion readMvnx(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw Error(path + ": cannot open");
-  std::string text;
-  char buffer[1 << 16];
-  for (std::size_t got; (got = std::fread(buffer, 1, sizeof buffer, f)) > 0;)
-    text.append(buffer, got);
-  std::fclose(f);
-  return readMvnxString(text, path);
+  return readMvnxString(detail::readTextFile(path), path);
 }
 
 }  // namespace retarget

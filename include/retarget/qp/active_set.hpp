@@ -12,8 +12,9 @@
 //  - Warm start: the previous solution's active set is applied first (fixed variables, active
 //    rows), the equality-constrained problem on it is solved with one Cholesky of H_FF only,
 //    and if its multipliers are dual feasible the dual iterations continue from there —
-//    usually with nothing left to do. Otherwise the negative ones are dropped once, and if that
-//    still fails the solve starts cold from the unconstrained minimum.
+//    usually with nothing left to do. Otherwise the most negative multiplier's constraint is
+//    dropped by a factor update and the problem re-solved on the same factors, until all are
+//    non-negative (bounded; past the bound the solve starts cold).
 //
 // Each iteration picks the most violated constraint and moves primal and dual variables along
 // the direction that keeps the working set active (GI's step): a full step adds the constraint,
@@ -134,13 +135,10 @@ class ActiveSet {
     maxIterations_ = options.maxIterations > 0 ? options.maxIterations : 10 * (n_ + m_ + p_) + 100;
 
     bool started = false;
-    if (options.warmStart && haveWarm_) {
-      for (int attempt = 0; attempt < 2 && !started; ++attempt) {
-        const StartResult r = start(p, /*warm=*/true, /*ignoreRows=*/false);
-        if (r == StartResult::NotPositiveDefinite) return fail(p, s, QpStatus::NotPositiveDefinite);
-        started = r == StartResult::DualFeasible;
-        if (!started) dropNegativeFromWarm(p);
-      }
+    if (options.warmStart && haveWarm_) {  // start() prunes the warm set to dual feasibility
+      const StartResult r = start(p, /*warm=*/true, /*ignoreRows=*/false);
+      if (r == StartResult::NotPositiveDefinite) return fail(p, s, QpStatus::NotPositiveDefinite);
+      started = r == StartResult::DualFeasible;
     }
     if (!started) {
       const StartResult r = start(p, /*warm=*/false, /*ignoreRows=*/false);
@@ -260,15 +258,6 @@ class ActiveSet {
     for (int i = 0; i < n_; ++i)
       if (state_[i] != BoundState::Free) s = std::max(s, std::abs(nu_[i]));
     return s;
-  }
-
-  /// Removes from the warm-start set the constraints whose multipliers came out negative.
-  void dropNegativeFromWarm(const QpProblem&) {
-    for (int e = 0; e < q_; ++e)
-      if (rowOf_[e] >= p_ && lambda_[e] < 0.0) warmRow_[rowOf_[e] - p_] = 0;
-    for (int i = 0; i < n_; ++i)
-      if ((state_[i] == BoundState::Lower || state_[i] == BoundState::Upper) && nu_[i] < 0.0)
-        warmState_[i] = BoundState::Free;
   }
 
   // ---------------------------------------------------------------- the dual iterations

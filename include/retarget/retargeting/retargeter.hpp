@@ -204,11 +204,6 @@ class Retargeter {
     return status;
   }
 
-  static bool failed(Status s) {
-    return s == Status::InvalidTarget || s == Status::InvalidTimeStep || s == Status::SolverFailure;
-  }
-
- public:
   /// Number of static steps the last initialize() took.
   int initializationIterations() const { return initializationIterations_; }
 
@@ -347,6 +342,10 @@ class Retargeter {
   }
 
  private:
+  static bool failed(Status s) {
+    return s == Status::InvalidTarget || s == Status::InvalidTimeStep || s == Status::SolverFailure;
+  }
+
   struct ResolvedLink {
     int frame = 0, body = 0, segment = 0;
     Matrix3 body_R_frame, H_R_R;
