@@ -9,6 +9,7 @@ endif()
 option(RETARGET_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(RETARGET_BUILD_BENCHMARKS "Build retarget_benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(RETARGET_BUILD_EXAMPLES "Build the examples and tools" ${PROJECT_IS_TOP_LEVEL})
+option(RETARGET_BUILD_FUZZERS "Build the libFuzzer targets (clang; scripts/sanitize.sh)" OFF)
 
 include(GNUInstallDirs)
 set(RETARGET_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
@@ -62,6 +63,9 @@ if(RETARGET_BUILD_TESTS)
 endif()
 if(RETARGET_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(RETARGET_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 # --- Install: headers, targets, retargetConfig.cmake for find_package(retarget CONFIG).

@@ -16,6 +16,7 @@ add_executable(retarget_tests
   test_retargeter.cpp
   test_io.cpp
   test_mapping.cpp
+  test_faults.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})

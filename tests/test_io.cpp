@@ -128,6 +128,19 @@ TEST_CASE("MVNX: malformed input names the file, the line and the fault", "[io]"
   std::string truncated = tinyMvnx("1 0 0 0 1 0 0 0");
   truncated.resize(truncated.size() / 2);
   CHECK_THROWS_WITH(readMvnxString(truncated, "cut.mvnx"), Catch::Contains("malformed XML"));
+  // Found by fuzz_mvnx: a frameRate that is not a number was read as 0 and passed on.
+  std::string rate = tinyMvnx("1 0 0 0 1 0 0 0");
+  rate.replace(rate.find("\"60\""), 4,
+               "\"\x19"
+               "60\"");
+  CHECK_THROWS_WITH(readMvnxString(rate, "rate.mvnx"),
+                    Catch::Contains("rate.mvnx:3") && Catch::Contains("frameRate"));
+  std::string negative = tinyMvnx("1 0 0 0 1 0 0 0");
+  negative.replace(negative.find("\"60\""), 4, "\"-60\"");
+  CHECK_THROWS_WITH(readMvnxString(negative, "negative.mvnx"), Catch::Contains("frameRate"));
+  std::string close = tinyMvnx("1 0 0 0 0.7071068 0 0 0.7071068");
+  close.replace(close.find("time=\"17\""), 9, "time=\"1e-320\"");
+  CHECK_THROWS_WITH(readMvnxString(close, "close.mvnx"), Catch::Contains("too close"));
   CHECK_THROWS_WITH(readMvnx("/nonexistent/file.mvnx"), Catch::Contains("cannot open"));
 }
 
@@ -259,4 +272,8 @@ TEST_CASE("BVH: malformed input names the file, the line and the fault", "[io]")
   CHECK_THROWS_WITH(readBvhString(braces, "braces.bvh"), Catch::Contains("braces.bvh"));
   std::string extra = good + "1 2 3\n";
   CHECK_THROWS_WITH(readBvhString(extra, "extra.bvh"), Catch::Contains("more values"));
+  // Found by fuzz_bvh: a form feed or vertical tab (blank to isspace) hung the tokenizer.
+  std::string feed = good;
+  feed.replace(feed.find("\n{"), 1, "\f\v");
+  CHECK(readBvhString(feed, "feed.bvh").frames.size() == 2);
 }

@@ -87,6 +87,10 @@ TEST_CASE("Mapping files: every fault names the file, the line and the key", "[m
   CHECK_THROWS_WITH(parseMapping(head + "  - {human: T8, robot: chest}\nextra: 1\n", "key.yaml"),
                     Catch::Contains("key.yaml:5") && Catch::Contains("unknown key 'extra'"));
   CHECK_THROWS_WITH(loadMapping("/nonexistent.yaml"), Catch::Contains("cannot open"));
+  // Found by fuzz_mapping: a key that is not a name (YAML's "? " complex key) let yaml-cpp's
+  // own exception escape instead of retarget::Error.
+  fails("  - {human: T8, robot: chest, ? [a, b] : 1}\n", "4", "a key must be a name");
+  CHECK_THROWS_AS(parseMapping(head + "  ? : Pelvis\n", "null.yaml"), Error);
 }
 
 TEST_CASE("Mapping resolution: missing links and segments, calibration", "[mapping]") {

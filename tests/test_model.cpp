@@ -158,6 +158,20 @@ TEST_CASE("URDF errors name the file and urdfdom's reason", "[model][urdf]") {
       "<parent link='a'/><child link='b'/></joint></robot>";
   CHECK_THROWS_WITH(loadUrdfString(floating, Base::Fixed, "f.urdf"),
                     Contains("f.urdf") && Contains("'free'") && Contains("Base::Floating"));
+  // Found by fuzz_urdf: urdfdom leaks on a loop; retarget rejects it first, naming the line.
+  const std::string loop =
+      "<robot name='x'>\n<link name='a'/><link name='b'/><link name='c'/>\n"
+      "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>\n"
+      "<joint name='j2' type='fixed'><parent link='b'/><child link='c'/></joint>\n"
+      "<joint name='j3' type='fixed'><parent link='c'/><child link='b'/></joint>\n</robot>";
+  CHECK_THROWS_WITH(loadUrdfString(loop, Base::Fixed, "loop.urdf"),
+                    Contains("loop.urdf:5") && Contains("'b' already has a parent joint"));
+  const std::string cycle =
+      "<robot name='x'>\n<link name='a'/><link name='b'/>\n"
+      "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>\n"
+      "<joint name='j2' type='fixed'><parent link='b'/><child link='a'/></joint>\n</robot>";
+  CHECK_THROWS_WITH(loadUrdfString(cycle, Base::Fixed, "cycle.urdf"),
+                    Contains("cycle.urdf:") && Contains("own ancestor"));
 }
 
 TEST_CASE("URDF extras are skipped, negative axes and continuous joints kept", "[model][urdf]") {

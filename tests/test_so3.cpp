@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstdint>
+#include <limits>
 #include <random>
 
 #include "retarget/lie/random.hpp"
@@ -93,6 +94,17 @@ TEST_CASE("exp gives rotations and inverts log", "[lie]") {
   // exp keeps full relative precision at tiny angles (a 1 − cos θ formulation would not).
   const Vector3 tiny(1e-9, -2e-9, 3e-10);
   CHECK((log(exp(tiny)) - tiny).norm() < 1e-20);
+  // Huge angles (a huge dt times a small rate, found by the fault stream): still a rotation
+  // about the same axis, by θ mod 2π, never NaN from θ² or [w]×² overflowing.
+  const Vector3 axis = Vector3(2, -1, 2).normalized();
+  for (const double theta : {1e8 + 1.0, 1e12, 1e160, 1e300, 1.7e308}) {
+    CAPTURE(theta);
+    const Matrix3 r = exp(theta * axis);
+    REQUIRE(r.allFinite());
+    CHECK(maxAbs(r.transpose() * r - Matrix3::Identity()) < 1e-14);
+    CHECK((r * axis - axis).norm() < 1e-12);  // the angle itself is lost to |w|'s round-off
+  }
+  CHECK(exp(Vector3(std::numeric_limits<double>::infinity(), 0, 0)).hasNaN());
 }
 
 TEST_CASE("quaternions: conversions round-trip and ±q are one rotation", "[lie]") {

@@ -57,7 +57,9 @@ class BvhTokens {
       if (c == '\n') {
         ++line;
         ++i;
-      } else if (c == ' ' || c == '\t' || c == '\r') {
+      } else if (std::isspace(static_cast<unsigned char>(c))) {  // the same test as below:
+        // a blank the token loop stops at (\f, \v) must be skipped here (found by fuzzing:
+        // an empty token and no progress)
         ++i;
       } else if (c == '{' || c == '}') {
         tokens_.push_back({std::string(1, c), line});

@@ -94,6 +94,7 @@ class YamlContext {
     if (!map.IsMap()) fail(map, where + " must be a mapping");
     std::set<std::string> seen;
     for (const auto& kv : map) {
+      if (!kv.first.IsScalar()) fail(kv.first, where + ": a key must be a name");
       const std::string key = kv.first.as<std::string>();
       if (!allowed.count(key)) {
         std::string list;
@@ -176,15 +177,10 @@ inline Quaternion meanOrientation(const std::vector<const HumanFrame*>& window, 
 
 }  // namespace detail
 
-/// Parses a mapping file's text; `file` names it in messages.
-inline MappingFile parseMapping(const std::string& text, const std::string& file = "<mapping>") {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw Error(file + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
-  }
-  const detail::YamlContext y(file);
+namespace detail {
+
+inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& file) {
+  const YamlContext y(file);
   if (!root.IsMap())
     throw Error(file + ": a mapping file is a YAML mapping (floating_base, links, ...)");
   y.onlyKeys(root,
@@ -206,7 +202,7 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
     if (!node["robot"]) y.fail(node, std::string(base ? "base" : "link") + ": missing key 'robot'");
     link.human = y.text(node["human"], "human");
     link.robot = y.text(node["robot"], "robot");
-    if (node["rotation"]) link.rotation = detail::parseRotation(y, node["rotation"]);
+    if (node["rotation"]) link.rotation = parseRotation(y, node["rotation"]);
     if (node["weight"]) {
       link.weight = y.number(node["weight"], "weight");
       if (link.weight < 0) y.fail(node["weight"], "'weight' must be ≥ 0");
@@ -315,6 +311,24 @@ inline MappingFile parseMapping(const std::string& text, const std::string& file
     if (!(*m.regularization > 0)) y.fail(root["regularization"], "'regularization' must be > 0");
   }
   return m;
+}
+
+}  // namespace detail
+
+/// Parses a mapping file's text; `file` names it in messages. Every failure is a retarget::Error
+/// (a yaml-cpp exception from a structure the checks did not foresee is turned into one).
+inline MappingFile parseMapping(const std::string& text, const std::string& file = "<mapping>") {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(file + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
+  }
+  try {
+    return detail::mappingFromYaml(root, file);
+  } catch (const YAML::Exception& e) {
+    throw Error(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
 }
 
 inline MappingFile loadMapping(const std::string& path) {

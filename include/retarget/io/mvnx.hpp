@@ -71,7 +71,11 @@ inline Motion readMvnxString(const std::string& xml, const std::string& file = "
   motion.source = file;
   motion.format =
       std::string("MVNX ") + (root->Attribute("version") ? root->Attribute("version") : "?");
-  motion.frameRate = subject->DoubleAttribute("frameRate", 0.0);
+  if (subject->Attribute("frameRate") &&
+      (subject->QueryDoubleAttribute("frameRate", &motion.frameRate) != tinyxml2::XML_SUCCESS ||
+       !(motion.frameRate > 0.0) || !std::isfinite(motion.frameRate)))
+    throw Error(file + ":" + std::to_string(subject->GetLineNum()) + ": <subject> frameRate '" +
+                subject->Attribute("frameRate") + "' is not a positive number");
   const XMLElement* segments = subject->FirstChildElement("segments");
   if (!segments)
     throw Error(file + ":" + std::to_string(subject->GetLineNum()) +
@@ -127,6 +131,8 @@ inline Motion readMvnxString(const std::string& xml, const std::string& file = "
     if (!std::isfinite(ms)) throw Error(line + ": <frame> has no valid time attribute");
     if (std::isnan(firstTime)) firstTime = ms;
     frame.time = (ms - firstTime) / 1000.0;
+    if (!std::isfinite(frame.time))
+      throw Error(line + ": frame time " + std::to_string(ms) + " ms is out of range");
     if (!motion.frames.empty() && !(frame.time > motion.frames.back().time))
       throw Error(line + ": frame time " + std::to_string(ms) + " ms does not increase");
     if (const XMLElement* c = f->FirstChildElement("footContacts")) {
@@ -151,8 +157,17 @@ inline Motion readMvnxString(const std::string& xml, const std::string& file = "
                            dt)
                  : Vector3::Zero();
   }
-  if (!(motion.frameRate > 0) && motion.frames.size() > 1)
+  for (std::size_t k = 0; k < motion.frames.size(); ++k)
+    for (const Vector3& w : motion.frames[k].angularVelocities)
+      if (!w.allFinite())
+        throw Error(file + ": frame " + std::to_string(k) +
+                    ": angular velocity out of range (frame times too close together)");
+  if (!(motion.frameRate > 0)) {  // no frameRate attribute: from the frame times
+    if (motion.frames.size() < 2)
+      throw Error(file +
+                  ": <subject> has no frameRate and there is one frame: the rate is unknown");
     motion.frameRate = double(motion.frames.size() - 1) / motion.frames.back().time;
+  }
   return motion;
 }
 

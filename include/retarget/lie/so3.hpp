@@ -50,6 +50,12 @@ inline Matrix3 axisAngle(const Vector3& axis, double angle) {
 /// Taylor series below θ = 1e-4 keep full precision at the origin.
 inline Matrix3 exp(const Vector3& w) {
   const double theta2 = w.squaredNorm();
+  if (!(theta2 < 1e16)) {  // θ > 1e8 (or |w|² overflowed): reduce θ modulo 2π first, or
+    // [w]×² and θ² overflow to ∞ and the result is NaN; no precision is lost that θ still had
+    const double theta = w.stableNorm();
+    if (!std::isfinite(theta)) return Matrix3::Constant(std::nan(""));  // w itself not finite
+    return exp(w * (std::fmod(theta, 2.0 * kPi) / theta));
+  }
   const double theta = std::sqrt(theta2);
   double a, b;  // sinθ/θ and (1 − cosθ)/θ²
   if (theta < 1e-4) {

@@ -40,16 +40,41 @@ inline Pose toPose(const urdf::Pose& pose) {
 }
 
 /// Joint names in the order the file lists them (urdfdom keeps them in a name-sorted map), so
-/// that a model's variables follow the file, as users expect of CSV columns.
-inline std::map<std::string, int> jointOrderInFile(const std::string& xml) {
+/// that a model's variables follow the file, as users expect of CSV columns. Also checks that the
+/// joints form a tree before urdfdom sees them: urdfdom rejects a loop or a link with two parents
+/// too, but leaks the links it had connected (found by fuzzing), and its message names no line.
+inline std::map<std::string, int> scanJoints(const std::string& xml, const std::string& source) {
   std::map<std::string, int> order;
   tinyxml2::XMLDocument doc;
-  if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS) return order;
+  if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS) return order;  // urdfdom says
   const tinyxml2::XMLElement* robot = doc.FirstChildElement("robot");
   if (!robot) return order;
+  std::map<std::string, std::pair<std::string, int>> parentOf;  // child link → (parent, line)
   int i = 0;
-  for (const auto* e = robot->FirstChildElement("joint"); e; e = e->NextSiblingElement("joint"))
+  for (const auto* e = robot->FirstChildElement("joint"); e; e = e->NextSiblingElement("joint")) {
     if (const char* name = e->Attribute("name")) order.emplace(name, i++);
+    const auto* parent = e->FirstChildElement("parent");
+    const auto* child = e->FirstChildElement("child");
+    const char* p = parent ? parent->Attribute("link") : nullptr;
+    const char* c = child ? child->Attribute("link") : nullptr;
+    if (!p || !c) continue;  // urdfdom reports the missing element
+    const std::string at = source + ":" + std::to_string(e->GetLineNum()) + ": joint '" +
+                           (e->Attribute("name") ? e->Attribute("name") : "") + "'";
+    if (!parentOf.emplace(c, std::make_pair(std::string(p), e->GetLineNum())).second)
+      throw Error(at + ": link '" + c + "' already has a parent joint (line " +
+                  std::to_string(parentOf[c].second) + "): URDF links form a tree");
+  }
+  for (const auto& [link, parent] : parentOf) {  // walk up: more steps than joints is a loop
+    std::string at = link;
+    for (std::size_t steps = 0;; ++steps) {
+      const auto up = parentOf.find(at);
+      if (up == parentOf.end()) break;
+      if (steps > parentOf.size())
+        throw Error(source + ":" + std::to_string(parent.second) + ": link '" + link +
+                    "' is its own ancestor: the joints form a loop, URDF links form a tree");
+      at = up->second.first;
+    }
+  }
   return order;
 }
 
@@ -58,6 +83,7 @@ inline std::map<std::string, int> jointOrderInFile(const std::string& xml) {
 /// Parses URDF text into a ModelDescription. `source` names the text in error messages.
 inline ModelDescription urdfDescriptionFromString(const std::string& xml,
                                                   const std::string& source = "<urdf string>") {
+  const std::map<std::string, int> order = detail::scanJoints(xml, source);
   urdf::ModelInterfaceSharedPtr urdf;
   std::string diagnostics;
   {
@@ -134,7 +160,6 @@ inline ModelDescription urdfDescriptionFromString(const std::string& xml,
     }
     d.joints.push_back(j);
   }
-  const std::map<std::string, int> order = detail::jointOrderInFile(xml);
   const auto rank = [&](const JointDescription& j) {
     const auto it = order.find(j.name);
     return it == order.end() ? static_cast<int>(order.size()) : it->second;

@@ -96,6 +96,9 @@ struct RetargeterOptions {
   double regularization = 1e-4;  // λ in ‖Λν‖² = λ Σ ṡ² (joints); > 0 keeps the QP's H SPD
   double baseRegularization = 1e-4;  // the same for the six base velocities
   double feedForward = 1.0;          // c scale on ω* (0: feedback only)
+  // rad/s: a target angular velocity longer than this is scaled down to it (a glitching suit
+  // must not throw the feed-forward; human segments peak near 30 rad/s)
+  double maxAngularVelocity = 100.0;
   TargetTiming timing = TargetTiming::EndOfStep;
   int substeps = 1;  // QP solves per step(dt), each over dt / substeps with the same targets
   bool alignHeading = true;                // initialize(): turn the robot to the human's heading
@@ -202,6 +205,17 @@ class Retargeter {
     baseVelocityTarget_ = velocityTarget;
     nu_.setZero();
     return status;
+  }
+
+  /// Starts over: every joint back to 0 (clamped into its limits), then initialize(frame). The
+  /// way out of a constrained local minimum that streaming cannot leave by itself, e.g. a wrist
+  /// pinned at one limit while its target lies the long way round, after a suit glitch threw
+  /// every segment far beyond the robot's range (docs/reliability.md: 6 such traps in 10⁶
+  /// faulty ticks, all left by restart). The output jumps: a host ramps it in (or filters it).
+  /// Throws as initialize() does.
+  Status restart(const HumanFrame& frame) {
+    setConfiguration(base_, Eigen::VectorXd::Zero(model_.variableCount()));
+    return initialize(frame);
   }
 
   /// Number of static steps the last initialize() took.
@@ -364,6 +378,8 @@ class Retargeter {
     positiveFinite(options_.baseRegularization, "baseRegularization");
     if (!std::isfinite(options_.feedForward))
       throw Error(where + ": option 'feedForward' must be finite");
+    if (!(options_.maxAngularVelocity > 0.0))  // +∞ allowed: no cap
+      throw Error(where + ": option 'maxAngularVelocity' must be > 0");
     if (options_.substeps < 1) throw Error(where + ": option 'substeps' must be ≥ 1");
     if (options_.initializationIterations < 1)
       throw Error(where + ": option 'initializationIterations' must be ≥ 1");
@@ -454,7 +470,10 @@ class Retargeter {
     // A fixed base also takes the person's turning out (LinkMap::turnSegment). left_ folds
     // turn · world_R_human (one product per frame, not per link).
     rawR_[i] = left_ * I_R_H * links_[i].H_R_R;
-    omegaRaw_[i] = turn_ * (world_R_human_ * I_omega_H - turnRate_);
+    const double speed = I_omega_H.norm();
+    const double scale =
+        speed > options_.maxAngularVelocity ? options_.maxAngularVelocity / speed : 1.0;
+    omegaRaw_[i] = turn_ * (world_R_human_ * (scale * I_omega_H) - turnRate_);
     if (headingIsIdentity_) {
       targetR_[i] = rawR_[i];
       omegaStar_[i] = omegaRaw_[i];
@@ -546,7 +565,7 @@ class Retargeter {
       const double norm = E.norm();
       if (norm > errorClip_) E *= errorClip_ / norm;
       const double K = std::min(link.gain, maxGain);
-      const double c = options_.feedForward * (end ? 1.0 - K * dt : 1.0);
+      const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
       subtreeWeight_[link.body] += link.weight;
       subtreeTarget_.col(link.body) += link.weight * (K * E + c * omegaStar_[i]);
     }
@@ -590,13 +609,20 @@ class Retargeter {
     if (bp.enabled && haveBasePositionTarget_) {
       // ṗ_B = v_B (world-aligned), the first three columns of ν.
       const double K = std::min(bp.gain, maxGain);
-      const double c = options_.feedForward * (end ? 1.0 - K * dt : 1.0);
+      const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
       const Vector3 y = K * (basePositionTarget_ - base_.p) + c * baseVelocityTarget_;
       for (int k = 0; k < 3; ++k) {
         H(k, k) += bp.weight;
         g[k] -= bp.weight * y[k];
       }
     }
+  }
+
+  /// 1 − K dt, the feed-forward's share with end-of-step targets: exactly 0 at the deadbeat cap
+  /// K = 1/dt, where (1/dt)·dt may round to 1 − ε and leave ε ω* in y; with a huge dt that ε,
+  /// integrated over dt, would be a huge rotation of the base.
+  static double feedForwardShare(double K, double maxGain, double dt) noexcept {
+    return K >= maxGain ? 0.0 : 1.0 - K * dt;
   }
 
   Status substep(double dt) noexcept {
