@@ -47,7 +47,17 @@ target_compile_options(retarget_warnings INTERFACE -Wall -Wextra -Wpedantic)
 # The `retarget` command (built by default, installed with the package).
 option(RETARGET_BUILD_TOOLS "Build the retarget command" ON)
 if(RETARGET_BUILD_TOOLS)
-  add_executable(retarget_cli tools/retarget.cpp)
+  # The report page's template, embedded at build time (cmake/embed_report.cmake).
+  set(report_assets ${CMAKE_CURRENT_SOURCE_DIR}/tools/report/report.html
+    ${CMAKE_CURRENT_SOURCE_DIR}/tools/report/report.css ${CMAKE_CURRENT_SOURCE_DIR}/tools/report/report.js)
+  add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.hpp
+    COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/tools/report
+      -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.hpp
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_report.cmake
+    DEPENDS ${report_assets} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_report.cmake
+    COMMENT "Embedding the report page")
+  add_executable(retarget_cli tools/retarget.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.hpp)
+  target_include_directories(retarget_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
   set_target_properties(retarget_cli PROPERTIES OUTPUT_NAME retarget)
   target_link_libraries(retarget_cli PRIVATE retarget_urdf retarget_io retarget_warnings)
   target_compile_definitions(retarget_cli PRIVATE RETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

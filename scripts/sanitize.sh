@@ -12,7 +12,9 @@ cmake -S "$root" -B "$root/build-sanitize" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DRETARGET_BUILD_BENCHMARKS=OFF -DRETARGET_BUILD_FUZZERS=ON >/dev/null
 cmake --build "$root/build-sanitize" -j "$(nproc)"
 cd "$root/build-sanitize"
+# The fault stream runs 10⁵ steps here (10⁶ in the normal build): the sanitizers cost ~20×.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   LSAN_OPTIONS="suppressions=$root/fuzz/lsan.supp:print_suppressions=0" \
+  RETARGET_FAULT_STEPS=100000 \
   ctest --output-on-failure -j "$(nproc)" --timeout 1200
 "$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-60}"

@@ -71,4 +71,27 @@ if(TARGET retarget_cli)
     --map ${PROJECT_SOURCE_DIR}/configs/retarget_humanoid.yaml
     --motion ${CMAKE_CURRENT_BINARY_DIR}/missing.mvnx --out ${CMAKE_CURRENT_BINARY_DIR}/never.csv)
   set_tests_properties(cli.bad_motion PROPERTIES WILL_FAIL TRUE)
+  # The report page in headless Chromium (Debian chromium, npm playwright-core in
+  # build/browser: scripts/test.sh installs both when missing).
+  find_program(RETARGET_NODE node)
+  find_program(RETARGET_CHROMIUM chromium)
+  set(browser_dir ${PROJECT_BINARY_DIR}/browser)
+  if(RETARGET_NODE AND RETARGET_CHROMIUM AND EXISTS ${browser_dir}/node_modules/playwright-core)
+    add_test(NAME report.browser COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:retarget_cli>
+      -DNODE=${RETARGET_NODE} -DBROWSER_DIR=${browser_dir} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
+      -DNAME=demo "-DRUN_ARGS=demo" -P ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_browser_test.cmake)
+    if(EXISTS ${RETARGET_SHARED_DATA}/motions/bvh/13_26.bvh)
+      # The acceptance case: all of 13_26.bvh onto iCub, under 5 MB.
+      add_test(NAME report.browser_icub_13_26 COMMAND ${CMAKE_COMMAND}
+        -DCLI=$<TARGET_FILE:retarget_cli> -DNODE=${RETARGET_NODE} -DBROWSER_DIR=${browser_dir}
+        -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR} -DNAME=icub_13_26 -DMAX_BYTES=5000000
+        "-DRUN_ARGS=run;--robot;${RETARGET_SHARED_DATA}/robots/icub/iCubGazeboV2_5.urdf;--map;${PROJECT_SOURCE_DIR}/configs/icub.yaml;--motion;${RETARGET_SHARED_DATA}/motions/bvh/13_26.bvh"
+        -P ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_browser_test.cmake)
+    endif()
+  else()
+    message(STATUS "report.browser not registered: needs node, chromium and "
+                   "${browser_dir}/node_modules/playwright-core (scripts/test.sh installs them)")
+  endif()
+  add_test(NAME cli.deterministic COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:retarget_cli>
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_deterministic.cmake)
 endif()

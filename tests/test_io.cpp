@@ -276,4 +276,15 @@ TEST_CASE("BVH: malformed input names the file, the line and the fault", "[io]")
   std::string feed = good;
   feed.replace(feed.find("\n{"), 1, "\f\v");
   CHECK(readBvhString(feed, "feed.bvh").frames.size() == 2);
+  // Found by fuzz_bvh: a finite 1e308° overflowed to ∞ in the conversion to radians (NaN
+  // orientations); a finite 1e308 position overflows in the sum with its offset.
+  std::string huge = good;
+  huge.replace(huge.find("0 0 0 10 0 0"), 12, "0 0 0 1.01e308 0 0");
+  const Motion wrapped = readBvhString(huge, "huge.bvh");
+  CHECK(wrapped.frames[1].orientations[0].coeffs().allFinite());
+  CHECK(std::abs(wrapped.frames[1].orientations[0].norm() - 1.0) < 1e-12);
+  std::string far = good;
+  far.replace(far.find("0 0 0 10 0 0"), 12, "1.7e308 0 0 10 0 0");
+  far.replace(far.find("OFFSET 0 0 0"), 12, "OFFSET 1.7e308 0 0");
+  CHECK_THROWS_WITH(readBvhString(far, "far.bvh"), Catch::Contains("out of range"));
 }

@@ -405,6 +405,70 @@ TEST_CASE("Coupling rows hold after integration", "[retargeter]") {
   CHECK(active > 50);
 }
 
+namespace {
+
+/// A second row constraint type (the same rows as LinearJointCoupling under another name), so
+/// that two conflicting row sets can be given priorities by their order in Constraints...
+struct OtherCoupling : LinearJointCoupling {
+  using LinearJointCoupling::LinearJointCoupling;
+};
+static_assert(RetargetingConstraint<OtherCoupling>);
+
+/// One step from shoulder pitch + roll = 0.55 with two row sets that cannot both hold
+/// (p + r ≤ 0.5 and p + r ≥ 0.6): returns p + r after the step, status and relaxed mask.
+template <class First, class Second>
+std::tuple<double, Status, std::uint32_t> conflictingRows(double firstBound, double secondBound,
+                                                          double firstSign, double secondSign) {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  First first(model);
+  Second second(model);
+  first.addRow({{"r_shoulder_pitch", firstSign}, {"r_shoulder_roll", firstSign}}, firstBound);
+  second.addRow({{"r_shoulder_pitch", secondSign}, {"r_shoulder_roll", secondSign}}, secondBound);
+  Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, First, Second> rt(
+      model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), first, second);
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(model.variableCount());
+  const int pitch = model.variableIndex("r_shoulder_pitch");
+  const int roll = model.variableIndex("r_shoulder_roll");
+  s[pitch] = 0.3;
+  s[roll] = 0.25;
+  rt.setConfiguration(Pose{}, s);
+  WildTargets wild(static_cast<int>(map.segments.size()), 4);
+  REQUIRE(rt.setTargets(wild.next()) == Status::Ok);
+  const Status status = rt.step(0.05);
+  return {rt.jointPositions()[pitch] + rt.jointPositions()[roll], status, rt.relaxedConstraints()};
+}
+
+}  // namespace
+
+TEST_CASE("Conflicting rows: the later constraint is relaxed, the earlier holds", "[retargeter]") {
+  // Guards the fixed priority order of the infeasibility fallback (issue 8): constraints listed
+  // first win; the step reports ConstraintsInfeasible and which constraint gave way; the bounds
+  // (joint limits) are never relaxed.
+  {  // p + r ≤ 0.5 first (bit 2), p + r ≥ 0.6 second (bit 3): the second gives way
+    const auto [sum, status, relaxed] =
+        conflictingRows<LinearJointCoupling, OtherCoupling>(0.5, -0.6, 1.0, -1.0);
+    CHECK(status == Status::ConstraintsInfeasible);
+    CHECK(relaxed == (1u << 3));
+    CHECK(sum <= 0.5 + 1e-9);
+  }
+  {  // the same rows in the other order: now p + r ≥ 0.6 holds
+    const auto [sum, status, relaxed] =
+        conflictingRows<OtherCoupling, LinearJointCoupling>(-0.6, 0.5, -1.0, 1.0);
+    CHECK(status == Status::ConstraintsInfeasible);
+    CHECK(relaxed == (1u << 3));
+    CHECK(sum >= 0.6 - 1e-9);
+  }
+  {  // compatible rows: nothing relaxed
+    const auto [sum, status, relaxed] =
+        conflictingRows<LinearJointCoupling, OtherCoupling>(0.7, -0.4, 1.0, -1.0);
+    CHECK(status == Status::Ok);
+    CHECK(relaxed == 0);
+    CHECK(sum <= 0.7 + 1e-9);
+    CHECK(sum >= 0.4 - 1e-9);
+  }
+}
+
 TEST_CASE("The step allocates nothing", "[retargeter]") {
   const Model model = humanoid();
   const LinkMap map = test::selfMap(model);

@@ -1,8 +1,8 @@
 // The `retarget` command: retargeting from files.
 //   retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
-//                [--error-map skewvee|log|quaternion] [--rate HZ]
+//                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //   retarget info R.urdf [--fixed]
-//   retarget demo [--out FILE.csv]
+//   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
 
 #include <retarget/io/bvh.hpp>
@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "report.hpp"
+
 using namespace retarget;
 
 namespace {
@@ -30,7 +32,7 @@ namespace {
 constexpr double kDeg = 180.0 / kPi;
 
 struct RunOptions {
-  std::string robot, map, motion, out, errorMap = "log";
+  std::string robot, map, motion, out, report, errorMap = "log";
   double rate = 0.0;  // 0: one step per input frame
 };
 
@@ -41,11 +43,12 @@ Motion loadMotion(const std::string& path) {
   throw Error(path + ": unknown motion format (expected .mvnx or .bvh)");
 }
 
-/// Runs the retargeter over the motion, writing CSV rows to `csv`.
+/// Runs the retargeter over the motion, writing CSV rows to `csv` and keeping every frame's
+/// outputs in `recording` (for the report).
 template <class ErrorMap>
 RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, const LinkMap& map,
                                  const Motion& motion, double rate, std::ostream& csv,
-                                 bool progress) {
+                                 bool progress, report::Recording& recording) {
   // Header: time, the base pose when floating, the joints as in the URDF.
   csv << "time";
   if (model.floatingBase()) csv << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
@@ -57,15 +60,21 @@ RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, co
   int lastPercent = -1;
   auto summary = retargetMotion<ErrorMap>(
       model, file, map, motion, rate,
-      [&](const HumanFrame& frame, const Pose& base, const Eigen::VectorXd& s) {
+      [&](const HumanFrame& frame, const Pose& base, const Eigen::VectorXd& s,
+          const Eigen::VectorXd& errors) {
         csv << frame.time;
+        recording.time.push_back(frame.time);
         if (model.floatingBase()) {
           const Quaternion q(base.R);
           csv << "," << base.p.x() << "," << base.p.y() << "," << base.p.z() << "," << q.w() << ","
               << q.x() << "," << q.y() << "," << q.z();
+          recording.base.insert(recording.base.end(),
+                                {base.p.x(), base.p.y(), base.p.z(), q.w(), q.x(), q.y(), q.z()});
         }
         for (int v = 0; v < s.size(); ++v) csv << "," << s[v];
         csv << "\n";
+        recording.joints.insert(recording.joints.end(), s.begin(), s.end());
+        for (int i = 0; i < errors.size(); ++i) recording.errors.push_back(errors[i] * kDeg);
         ++done;
         const int percent = int(100 * done / total);
         if (progress && percent != lastPercent && percent % 2 == 0) {
@@ -77,36 +86,94 @@ RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, co
   return summary;
 }
 
-void printSummary(const Model& model, const LinkMap& map, const Motion& motion,
-                  const RetargetingSummary& s, const std::string& errorMap) {
-  std::printf("retargeted %ld frames of %s (%s) onto '%s' (%d joints, %s base), error map %s\n",
-              s.frames, motion.source.c_str(), motion.format.c_str(), model.name().c_str(),
-              model.variableCount(), model.floatingBase() ? "floating" : "fixed", errorMap.c_str());
-  std::printf("  %-22s %-22s %10s %10s\n", "robot link", "human segment", "mean deg", "max deg");
+/// The summary's figures, formatted once: printed by the command and shown by the report.
+report::SummaryText summaryText(const Model& model, const LinkMap& map,
+                                const RetargetingSummary& s) {
+  report::SummaryText t;
+  t.frames = s.frames;
   double mean = 0;
   for (std::size_t i = 0; i < map.links.size(); ++i) {
     const double m = s.meanError(int(i)) * kDeg;
     mean += m / double(map.links.size());
-    std::printf("  %-22s %-22s %10.3f %10.3f\n", map.links[i].robotLink.c_str(),
-                map.segments[map.links[i].segment].c_str(), m, s.errorMax[i] * kDeg);
+    t.links.push_back({map.links[i].robotLink, map.segments[map.links[i].segment],
+                       report::fixed(m, 3), report::fixed(s.errorMax[i] * kDeg, 3)});
   }
-  std::printf("  mean over links: %.3f deg\n", mean);
-  long contacts = 0;
+  t.meanOverLinks = report::fixed(mean, 3);
   std::vector<std::pair<long, std::string>> top;
   for (int v = 0; v < model.variableCount(); ++v) {
-    contacts += s.limitContacts[v];
+    t.contacts += s.limitContacts[v];
     if (s.limitContacts[v] > 0) top.push_back({s.limitContacts[v], model.variable(v).name});
   }
   std::sort(top.rbegin(), top.rend());
-  std::printf("  joint-limit contacts: %ld joint-frames", contacts);
   for (std::size_t i = 0; i < std::min<std::size_t>(top.size(), 5); ++i)
-    std::printf("%s %s (%ld)", i == 0 ? ":" : ",", top[i].second.c_str(), top[i].first);
+    t.top.push_back({top[i].second, top[i].first});
+  std::vector<double> times = s.stepMicros;
+  std::sort(times.begin(), times.end());
+  t.steps = times.size();
+  if (!times.empty()) {
+    t.median = report::fixed(times[times.size() / 2], 1);
+    t.p99 = report::fixed(times[std::min(times.size() - 1, times.size() * 99 / 100)], 1);
+  }
+  t.notOk = s.notOk;
+  return t;
+}
+
+void printSummary(const Model& model, const Motion& motion, const report::SummaryText& t,
+                  const std::string& errorMap) {
+  std::printf("retargeted %ld frames of %s (%s) onto '%s' (%d joints, %s base), error map %s\n",
+              t.frames, motion.source.c_str(), motion.format.c_str(), model.name().c_str(),
+              model.variableCount(), model.floatingBase() ? "floating" : "fixed", errorMap.c_str());
+  std::printf("  %-22s %-22s %10s %10s\n", "robot link", "human segment", "mean deg", "max deg");
+  for (const auto& l : t.links)
+    std::printf("  %-22s %-22s %10s %10s\n", l.robot.c_str(), l.human.c_str(), l.mean.c_str(),
+                l.max.c_str());
+  std::printf("  mean over links: %s deg\n", t.meanOverLinks.c_str());
+  std::printf("  joint-limit contacts: %ld joint-frames", t.contacts);
+  for (std::size_t i = 0; i < t.top.size(); ++i)
+    std::printf("%s %s (%ld)", i == 0 ? ":" : ",", t.top[i].first.c_str(), t.top[i].second);
   std::printf("\n");
-  std::vector<double> t = s.stepMicros;
-  std::sort(t.begin(), t.end());
-  if (!t.empty())
-    std::printf("  step time: median %.1f us, p99 %.1f us over %zu steps; %ld steps not ok\n",
-                t[t.size() / 2], t[std::min(t.size() - 1, t.size() * 99 / 100)], t.size(), s.notOk);
+  if (t.steps > 0)
+    std::printf("  step time: median %s us, p99 %s us over %zu steps; %ld steps not ok\n",
+                t.median.c_str(), t.p99.c_str(), t.steps, t.notOk);
+}
+
+/// Frames on a limit per joint, as runs [first, last] (the same test as the summary's count).
+std::vector<std::vector<std::pair<long, long>>> limitRuns(const Model& model,
+                                                          const report::Recording& r) {
+  const int n = model.variableCount();
+  std::vector<std::vector<std::pair<long, long>>> runs(n);
+  const long frames = long(r.time.size());
+  for (int v = 0; v < n; ++v) {
+    const JointLimits& l = model.variable(v).limits;
+    for (long k = 0; k < frames; ++k) {
+      const double s = r.joints[std::size_t(k) * n + v];
+      const double margin = 1e-9 * (1 + std::abs(s));
+      if (!(s <= l.lower + margin || s >= l.upper - margin)) continue;
+      if (!runs[v].empty() && runs[v].back().second == k - 1)
+        runs[v].back().second = k;
+      else
+        runs[v].push_back({k, k});
+    }
+  }
+  return runs;
+}
+
+/// Writes `path` through a temporary beside it, renamed at the end: no partial file on failure.
+template <class Write>
+void writeAtomically(const std::string& path, Write&& write) {
+  const std::string temporary = path + ".partial";
+  try {
+    std::ofstream out(temporary, std::ios::binary);
+    if (!out) throw Error(path + ": cannot write");
+    write(out);
+    out.close();
+    if (!out) throw Error(path + ": write failed");
+    std::filesystem::rename(temporary, path);
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw;
+  }
 }
 
 int run(const RunOptions& o) {
@@ -117,31 +184,36 @@ int run(const RunOptions& o) {
   const Model model = loadUrdf(o.robot, file.floatingBase ? Base::Floating : Base::Fixed);
   const Motion motion = loadMotion(o.motion);
   const LinkMap map = resolveMapping(file, model, motion);
-  // Write beside the target, then rename: a failure leaves no partial output.
-  const std::string temporary = o.out + ".partial";
+  if (o.errorMap != "log" && o.errorMap != "skewvee" && o.errorMap != "quaternion")
+    throw Error("--error-map: expected skewvee, log or quaternion, got '" + o.errorMap + "'");
   RetargetingSummary summary;
-  try {
-    std::ofstream csv(temporary);
-    if (!csv) throw Error(o.out + ": cannot write");
+  report::Recording recording;
+  writeAtomically(o.out, [&](std::ostream& csv) {
     const bool progress = motion.frames.size() > 1000;
     if (o.errorMap == "log")
-      summary = retargetToCsv<LogMap>(model, file, map, motion, o.rate, csv, progress);
+      summary = retargetToCsv<LogMap>(model, file, map, motion, o.rate, csv, progress, recording);
     else if (o.errorMap == "skewvee")
-      summary = retargetToCsv<SkewVee>(model, file, map, motion, o.rate, csv, progress);
-    else if (o.errorMap == "quaternion")
-      summary = retargetToCsv<QuaternionError>(model, file, map, motion, o.rate, csv, progress);
+      summary = retargetToCsv<SkewVee>(model, file, map, motion, o.rate, csv, progress, recording);
     else
-      throw Error("--error-map: expected skewvee, log or quaternion, got '" + o.errorMap + "'");
-    csv.close();
-    if (!csv) throw Error(o.out + ": write failed");
-    std::filesystem::rename(temporary, o.out);
-  } catch (...) {
-    std::error_code ignored;
-    std::filesystem::remove(temporary, ignored);
-    throw;
-  }
-  printSummary(model, map, motion, summary, o.errorMap);
+      summary = retargetToCsv<QuaternionError>(model, file, map, motion, o.rate, csv, progress,
+                                               recording);
+  });
+  const report::SummaryText text = summaryText(model, map, summary);
+  printSummary(model, motion, text, o.errorMap);
   std::printf("  wrote %s\n", o.out.c_str());
+  if (!o.report.empty()) {
+    try {
+      writeAtomically(o.report, [&](std::ostream& page) {
+        report::writeReport(page, model, file, map, motion, o.robot, o.errorMap, recording, text,
+                            limitRuns(model, recording), summary.stepMicros);
+      });
+    } catch (...) {  // no half-finished run: the CSV goes too
+      std::error_code ignored;
+      std::filesystem::remove(o.out, ignored);
+      throw;
+    }
+    std::printf("  wrote %s\n", o.report.c_str());
+  }
   return 0;
 }
 
@@ -163,7 +235,7 @@ int info(const std::string& urdf, bool fixed) {
   return 0;
 }
 
-int demo(const std::string& out) {
+int demo(const std::string& out, const std::string& reportPath) {
   // The shipped humanoid, its shipped mapping, a procedural person written as MVNX.
   const std::filesystem::path root = RETARGET_SOURCE_DIR;
   ProceduralHumanMotion person;
@@ -177,6 +249,7 @@ int demo(const std::string& out) {
   o.map = (root / "configs/retarget_humanoid.yaml").string();
   o.motion = mvnx.string();
   o.out = out;
+  o.report = reportPath;
   return run(o);
 }
 
@@ -185,9 +258,9 @@ void usage() {
       stderr,
       "usage:\n"
       "  retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv\n"
-      "               [--error-map skewvee|log|quaternion] [--rate HZ]\n"
+      "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
       "  retarget info R.urdf [--fixed]\n"
-      "  retarget demo [--out joints.csv]\n");
+      "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
 
 }  // namespace
@@ -217,6 +290,8 @@ int main(int argc, char** argv) {
           o.out = value(i);
         else if (args[i] == "--error-map")
           o.errorMap = value(i);
+        else if (args[i] == "--report")
+          o.report = value(i);
         else if (args[i] == "--rate") {
           const std::string v = value(i);
           o.rate = std::atof(v.c_str());
@@ -231,13 +306,15 @@ int main(int argc, char** argv) {
       return info(args[0], args.size() > 1 && args[1] == "--fixed");
     }
     if (command == "demo") {
-      std::string out = "retarget_demo.csv";
+      std::string out = "retarget_demo.csv", page;
       for (std::size_t i = 0; i < args.size(); ++i)
         if (args[i] == "--out")
           out = value(i);
+        else if (args[i] == "--report")
+          page = value(i);
         else
           throw Error("demo: unknown option '" + args[i] + "'");
-      return demo(out);
+      return demo(out, page);
     }
     usage();
     return 1;

@@ -75,6 +75,7 @@ class BvhTokens {
     }
   }
   bool done() const { return next_ >= tokens_.size(); }
+  std::size_t remaining() const { return done() ? 0 : tokens_.size() - next_; }
   int line() const {
     return done() ? (tokens_.empty() ? 1 : tokens_.back().line) : tokens_[next_].line;
   }
@@ -244,6 +245,14 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
   const double frameCount = t.number("Frames");
   if (frameCount < 1 || frameCount != std::floor(frameCount))
     throw Error(file + ":" + std::to_string(framesLine) + ": Frames: must be a positive integer");
+  // Checked before anything is sized from it (and before the conversion to int): the rows
+  // must be there. Three tokens (Frame Time: value) precede them.
+  const double available = double(t.remaining()) - 3.0;
+  if (frameCount > available / std::max(channels, 1) + 1.0)  // (a short last row: below)
+    throw Error(file + ":" + std::to_string(framesLine) +
+                ": Frames: " + std::to_string(static_cast<long long>(std::min(frameCount, 9e18))) +
+                " but the file holds only " + std::to_string(static_cast<long long>(available)) +
+                " channel values (truncated file, or Frames: too large)");
   t.expect("Frame");
   t.expect("Time:");
   const double dt = t.number("Frame Time");
@@ -274,6 +283,7 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
   for (const detail::BvhJoint& j : joints) {
     const auto it = profile.find(j.name);
     motion.segments.push_back(options.canonicalNames && it != profile.end() ? it->second : j.name);
+    motion.segmentParents.push_back(j.parent);
   }
   const int n = static_cast<int>(joints.size());
   Matrix3 C;  // BVH (x right, y up, z forward) → URDF (x forward, y left, z up)
@@ -292,7 +302,9 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
         if (type < 3)
           translation[type] += value;  // position channels add to the offset
         else
-          R = R * axisAngle(Vector3::Unit(type - 3), value * kPi / 180.0);
+          // fmod first: exact for degrees, and 1e308° · π would overflow to ∞ (found by
+          // fuzz_bvh: NaN orientations out of a finite file)
+          R = R * axisAngle(Vector3::Unit(type - 3), std::fmod(value, 360.0) * (kPi / 180.0));
       }
       if (joint.parent < 0) {
         Rw[j] = R;
@@ -347,6 +359,16 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
                              span)
                    : Vector3::Zero();
   }
+  // Finite channel values can still sum past the largest double (offsets and positions of
+  // 1e308) or give rates past it (a tiny Frame Time): no such value leaves the reader.
+  for (int k = 0; k < frames; ++k)
+    for (int j = 0; j < n; ++j)
+      if (!motion.frames[k].positions[j].allFinite() ||
+          !motion.frames[k].angularVelocities[j].allFinite())
+        throw Error(file + ": frame " + std::to_string(k) + ", joint '" + joints[j].name +
+                    "': position or rotation rate out of range");
+  for (const Vector3& p : rest.positions)
+    if (!p.allFinite()) throw Error(file + ": the skeleton's offsets are out of range");
   return motion;
 }
 

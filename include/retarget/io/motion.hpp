@@ -20,7 +20,10 @@ struct Motion {
   std::string format;                 // e.g. "MVNX 4", "BVH (CMU MotionBuilder-friendly)"
   double frameRate = 0.0;             // Hz
   std::vector<std::string> segments;  // HumanFrame segment i is segments[i]
-  std::vector<HumanFrame> frames;     // the recording; time in seconds from its first frame
+  /// The segment each one hangs from (−1: a root), when the file says (BVH's hierarchy); empty
+  /// otherwise (MVNX: the 23 segments' tree is fixed, see mvnSegmentParents()).
+  std::vector<int> segmentParents;
+  std::vector<HumanFrame> frames;  // the recording; time in seconds from its first frame
   /// Named calibration poses kept apart from the recording (MVNX: identity, tpose, tpose-isb,
   /// npose; BVH: rest, the skeleton with every rotation zero).
   std::vector<std::pair<std::string, HumanFrame>> calibrationFrames;

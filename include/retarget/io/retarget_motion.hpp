@@ -3,11 +3,13 @@
 // call, so that tools and tests share it. The mapping file's overrides (joint limits, a common
 // velocity limit, regularisation) are applied, the first frame initialises, then every frame
 // is stepped (optionally in substeps at a higher rate, targets interpolated by slerp) and
-// handed to `onFrame(frame, basePose, jointPositions)`.
+// handed to `onFrame(frame, basePose, jointPositions)`, or to
+// `onFrame(frame, basePose, jointPositions, linkErrors)` (rad per mapped link) if it takes four.
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "retarget/io/mapping.hpp"
@@ -96,7 +98,11 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       const double margin = 1e-9 * (1 + std::abs(s[v]));
       sum.limitContacts[v] += s[v] <= l.lower + margin || s[v] >= l.upper - margin;
     }
-    onFrame(frame, rt.basePose(), s);
+    if constexpr (std::is_invocable_v<OnFrame&, const HumanFrame&, const Pose&,
+                                      const Eigen::VectorXd&, const Eigen::VectorXd&>)
+      onFrame(frame, rt.basePose(), s, error);
+    else
+      onFrame(frame, rt.basePose(), s);
     ++sum.frames;
   }
   return sum;

@@ -40,6 +40,14 @@ inline const std::vector<std::string>& mvnSegmentNames() {
   return names;
 }
 
+/// The parent of each of mvnSegmentNames() in the MVN body tree (−1 for the pelvis): the spine
+/// and head from the pelvis, the shoulders from T8, the legs from the pelvis.
+inline const std::vector<int>& mvnSegmentParents() {
+  static const std::vector<int> parents = {-1, 0,  1,  2, 3,  4,  5,  4, 7,  8,  9, 4,
+                                           11, 12, 13, 0, 15, 16, 17, 0, 19, 20, 21};
+  return parents;
+}
+
 struct HumanFrame {
   double time = 0.0;                       // seconds
   std::vector<Quaternion> orientations;    // I_R_H per segment (unit quaternions)

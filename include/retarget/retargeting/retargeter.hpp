@@ -28,6 +28,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -288,6 +289,7 @@ class Retargeter {
   /// One tick: solve the QP at the current posture and integrate over dt (the caller's dt,
   /// never a clock, so that runs replay exactly).
   Status step(double dt) noexcept {
+    relaxed_ = 0;
     if (!(dt > 0.0) || !std::isfinite(dt)) return hold(Status::InvalidTimeStep);
     if (invalidTargets_ > 0) return hold(Status::InvalidTarget);
     // Substeps: the same targets, dt split evenly; each substep re-linearises, so a large
@@ -328,6 +330,10 @@ class Retargeter {
   const Eigen::VectorXd& velocity() const { return nu_; }  // ν of the last step
   const Pose& basePose() const { return base_; }
   Status status() const { return status_; }
+  /// Which constraints the last step relaxed because their rows could not all hold with the
+  /// others (Status::ConstraintsInfeasible): bit k is the k-th type of Constraints...; 0 when
+  /// none. Relaxed last-first, so the first constraints listed have priority.
+  std::uint32_t relaxedConstraints() const { return relaxed_; }
   QpStatus qpStatus() const { return qpStatus_; }
   const QpSolution& qpSolution() const { return solution_; }
   const QpProblem& qpProblem() const { return problem_; }
@@ -438,8 +444,12 @@ class Retargeter {
     }
 
     const int nv = model_.nv(), links = linkCount();
-    int rows = 0;
-    std::apply([&](const auto&... c) { ((rows += c.rows()), ...); }, constraints_);
+    int rows = 0, k = 0;
+    std::apply(
+        [&](const auto&... c) {
+          ((rowBlocks_[k++] = {rows, c.rows()}, rows += c.rows()), ...);
+        },
+        constraints_);
     problem_.resize(nv, rows, 0);
     solution_.resize(nv, rows, 0);
     backend_.reserve(nv, rows, 0);
@@ -630,11 +640,25 @@ class Retargeter {
     buildCost(dt);
     applyConstraints(dt);
     qpStatus_ = backend_.solve(problem_, solution_);
-    Status status = Status::Ok;
+    std::uint32_t relaxed = 0;
+    // Rows that cannot all hold: relax whole constraints in a fixed priority order, the last
+    // in the Constraints... list first, re-solving after each, until the rest is feasible (bounds
+    // are never relaxed: the joint limits always hold). A relaxed constraint's rows are zeroed
+    // for this solve only; apply() writes them afresh next tick.
+    for (int c = kConstraintCount - 1; c >= 0 && qpStatus_ == QpStatus::Infeasible; --c) {
+      const auto [first, count] = rowBlocks_[c];
+      if (count == 0) continue;
+      problem_.A.middleRows(first, count).setZero();
+      problem_.b.segment(first, count).setZero();
+      relaxed |= 1u << c;
+      qpStatus_ = backend_.solve(problem_, solution_);
+    }
+    relaxed_ |= relaxed;
+    Status status = relaxed != 0 ? Status::ConstraintsInfeasible : Status::Ok;
     switch (qpStatus_) {
       case QpStatus::Optimal:
         break;
-      case QpStatus::Infeasible:
+      case QpStatus::Infeasible:  // not reached with the relaxation above; kept for safety
         status = Status::ConstraintsInfeasible;
         break;
       case QpStatus::IterationLimit:
@@ -699,6 +723,13 @@ class Retargeter {
   QpProblem problem_;
   QpSolution solution_;
   QpStatus qpStatus_ = QpStatus::Optimal;
+  static constexpr int kConstraintCount = static_cast<int>(sizeof...(Constraints));
+  static_assert(kConstraintCount <= 32, "at most 32 constraint types (relaxedConstraints bits)");
+  struct RowBlock {
+    int first = 0, count = 0;
+  };
+  std::array<RowBlock, kConstraintCount> rowBlocks_{};
+  std::uint32_t relaxed_ = 0;
   Status status_ = Status::Ok;
 
   std::vector<ResolvedLink> links_;
