@@ -3,11 +3,14 @@
 // separate because it needs urdfdom; link retarget::urdf to use it.
 
 #include "retarget/constraints/base_velocity_limits.hpp"
+#include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/constraint.hpp"
+#include "retarget/constraints/foot_contact.hpp"
 #include "retarget/constraints/joint_position_limits.hpp"
 #include "retarget/constraints/joint_velocity_limits.hpp"
 #include "retarget/constraints/linear_joint_coupling.hpp"
 #include "retarget/core/error.hpp"
+#include "retarget/filters/minimum_jerk.hpp"
 #include "retarget/generators/human.hpp"
 #include "retarget/generators/human_motion.hpp"
 #include "retarget/generators/humanoid.hpp"
@@ -28,6 +31,7 @@
 #include "retarget/qp/damped_least_squares.hpp"
 #include "retarget/qp/problem.hpp"
 #include "retarget/retargeting/calibration.hpp"
+#include "retarget/retargeting/gain_schedule.hpp"
 #include "retarget/retargeting/human_frame.hpp"
 #include "retarget/retargeting/link_map.hpp"
 #include "retarget/retargeting/retargeter.hpp"

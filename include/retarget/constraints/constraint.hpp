@@ -29,7 +29,10 @@ namespace retarget {
 /// The state a constraint sees: the robot at the start of the step and the step length.
 struct ConstraintContext {
   const Model& model;
-  const Data& data;          // forward kinematics at (base, s) done
+  // Forward kinematics at (base, s) done. Writable so that a constraint can derive quantities
+  // of its own into the shared workspace (CenterOfMassSupport: data.com, subtreeMoment); the
+  // poses and axes themselves must not be changed.
+  Data& data;
   const Pose& base;          // world pose of the base
   const Eigen::VectorXd& s;  // joint coordinates (model.variableCount())
   double dt;                 // > 0, finite

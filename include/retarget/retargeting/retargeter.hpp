@@ -219,6 +219,16 @@ class Retargeter {
     return initialize(frame);
   }
 
+  /// Weight w_i of mapped link `link` from the next step on (finite, ≥ 0; 0 takes the link out
+  /// of the cost), e.g. from a GainSchedule blending link groups in and out. Returns false and
+  /// changes nothing for a bad index or value.
+  bool setLinkWeight(int link, double weight) noexcept {
+    if (link < 0 || link >= linkCount() || !(weight >= 0.0) || !std::isfinite(weight)) return false;
+    links_[static_cast<std::size_t>(link)].weight = weight;
+    return true;
+  }
+  double linkWeight(int link) const { return links_[static_cast<std::size_t>(link)].weight; }
+
   /// Number of static steps the last initialize() took.
   int initializationIterations() const { return initializationIterations_; }
 

@@ -1,0 +1,153 @@
+#pragma once
+// CenterOfMassSupport: the ground projection of the robot's centre of mass after the step stays
+// inside the support polygon (DESIGN §2.4), the convex hull of the stance feet's sole corners
+// shrunk by a margin. Each edge of the hull, outward normal n and offset d (n·p ≤ d inside),
+// gives one row of the linearised condition n·(c + J_com ν dt) ≤ d − margin:
+//
+//   n·J_com,xy ν ≤ (d − margin − n·c_xy) / dt.
+//
+// The ground is the world's x–y plane. Feet are named sole frames with a rectangle
+// (length along the sole's x, width along its y) centred on the frame; setStance() says which
+// feet bear weight (per tick, noexcept). With no foot in stance there is no support to keep the
+// CoM over and the rows are inactive (a robot in flight); a polygon too small for the margin
+// makes the rows infeasible, which the retargeter then relaxes (lowest priority last).
+//
+// The rows are fixed in number (kMaxEdges, unused ones 0·ν ≤ 0), so the QP is sized once.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "retarget/constraints/constraint.hpp"
+#include "retarget/core/error.hpp"
+#include "retarget/kinematics/center_of_mass.hpp"
+
+namespace retarget {
+
+class CenterOfMassSupport {
+ public:
+  static constexpr bool needsRows = true;
+  static constexpr int kMaxFeet = 4;
+  static constexpr int kMaxEdges = 4 * kMaxFeet;  // a hull of 4 rectangles has at most 16 edges
+
+  explicit CenterOfMassSupport(const Model& model) : robot_(model.name()) {
+    jacobian_.setZero(3, model.nv());
+    for (int f = 0; f < model.frameCount(); ++f) frameNames_.push_back(model.frame(f).name);
+  }
+
+  /// Adds a foot: its sole frame (a URDF link) and its rectangle, length × width in metres.
+  /// Returns its index for setStance(). Throws on an unknown frame or a bad size.
+  int addFoot(const std::string& soleFrame, double length, double width) {
+    if (static_cast<int>(feet_.size()) == kMaxFeet)
+      throw Error("CenterOfMassSupport: at most " + std::to_string(kMaxFeet) + " feet");
+    const auto it = std::find(frameNames_.begin(), frameNames_.end(), soleFrame);
+    if (it == frameNames_.end())
+      throw Error("CenterOfMassSupport: robot '" + robot_ + "' has no link '" + soleFrame + "'");
+    if (!(length > 0.0) || !(width > 0.0) || !std::isfinite(length) || !std::isfinite(width))
+      throw Error("CenterOfMassSupport: foot '" + soleFrame + "': size must be finite and > 0");
+    feet_.push_back({static_cast<int>(it - frameNames_.begin()), length, width, true});
+    return static_cast<int>(feet_.size()) - 1;
+  }
+
+  /// Which feet bear weight from the next step on (false for an unknown index).
+  bool setStance(int foot, bool stance) noexcept {
+    if (foot < 0 || foot >= static_cast<int>(feet_.size())) return false;
+    feet_[static_cast<std::size_t>(foot)].stance = stance;
+    return true;
+  }
+  bool stance(int foot) const { return feet_[static_cast<std::size_t>(foot)].stance; }
+
+  /// Distance (m) the CoM projection keeps from the polygon's edges (≥ 0).
+  void setMargin(double margin) {
+    if (!(margin >= 0.0) || !std::isfinite(margin))
+      throw Error("CenterOfMassSupport: margin must be finite and ≥ 0");
+    margin_ = margin;
+  }
+  double margin() const { return margin_; }
+
+  int rows() const { return kMaxEdges; }
+
+  /// The hull of the last apply(): vertices counter-clockwise (x, y), count.
+  int hullSize() const { return hullSize_; }
+  const Eigen::Vector2d& hullVertex(int i) const { return hull_[static_cast<std::size_t>(i)]; }
+
+  void apply(const ConstraintContext& c, QpProblem& p, int firstRow) noexcept {
+    p.A.middleRows(firstRow, kMaxEdges).setZero();
+    p.b.segment(firstRow, kMaxEdges).setZero();
+    // Corners of the stance soles, in the ground plane.
+    std::array<Eigen::Vector2d, 4 * kMaxFeet> corners;
+    int n = 0;
+    for (const Foot& foot : feet_) {
+      if (!foot.stance) continue;
+      const Frame& f = c.model.frame(foot.frame);
+      const Pose sole = c.data.oMb[f.body] * f.body_M_frame;
+      for (const double sx : {-0.5, 0.5})
+        for (const double sy : {-0.5, 0.5}) {
+          const Vector3 q = sole.act(Vector3(sx * foot.length, sy * foot.width, 0.0));
+          corners[static_cast<std::size_t>(n++)] = q.head<2>();
+        }
+    }
+    hullSize_ = convexHull(corners.data(), n);
+    if (hullSize_ < 3) return;  // no support (in flight): nothing to keep the CoM over
+    const Vector3 com = centerOfMass(c.model, c.data);
+    centerOfMassJacobian(c.model, c.data, jacobian_);
+    const double inverseDt = 1.0 / c.dt;
+    for (int e = 0; e < hullSize_; ++e) {
+      const Eigen::Vector2d& a = hull_[static_cast<std::size_t>(e)];
+      const Eigen::Vector2d& b = hull_[static_cast<std::size_t>((e + 1) % hullSize_)];
+      const Eigen::Vector2d edge = b - a;
+      const double length = edge.norm();
+      if (length <= 1e-12) continue;
+      const Eigen::Vector2d normal(edge.y() / length, -edge.x() / length);  // outward (CCW hull)
+      const double d = normal.dot(a) - margin_;
+      p.A.row(firstRow + e) = normal.x() * jacobian_.row(0) + normal.y() * jacobian_.row(1);
+      p.b[firstRow + e] = (d - normal.dot(com.head<2>())) * inverseDt;
+    }
+  }
+
+ private:
+  struct Foot {
+    int frame;
+    double length, width;
+    bool stance;
+  };
+
+  /// Andrew's monotone chain into hull_ (counter-clockwise, no collinear points); returns the
+  /// vertex count. Sorts `points` in place; no allocation.
+  int convexHull(Eigen::Vector2d* points, int n) noexcept {
+    std::sort(points, points + n, [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+    });
+    auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+    };
+    std::array<Eigen::Vector2d, 2 * 4 * kMaxFeet + 1> chain;
+    int k = 0;
+    for (int i = 0; i < n; ++i) {  // lower hull
+      while (k >= 2 && cross(chain[k - 2], chain[k - 1], points[i]) <= 0) --k;
+      chain[static_cast<std::size_t>(k++)] = points[i];
+    }
+    for (int i = n - 2, lower = k + 1; i >= 0; --i) {  // upper hull
+      while (k >= lower && cross(chain[k - 2], chain[k - 1], points[i]) <= 0) --k;
+      chain[static_cast<std::size_t>(k++)] = points[i];
+    }
+    const int size = std::max(0, std::min(k - 1, kMaxEdges));  // the last point repeats the first
+    for (int i = 0; i < size; ++i)
+      hull_[static_cast<std::size_t>(i)] = chain[static_cast<std::size_t>(i)];
+    return n >= 3 ? size : 0;
+  }
+
+  std::string robot_;
+  std::vector<std::string> frameNames_;
+  std::vector<Foot> feet_;
+  double margin_ = 0.01;
+  Eigen::MatrixXd jacobian_;
+  std::array<Eigen::Vector2d, kMaxEdges> hull_{};
+  int hullSize_ = 0;
+};
+static_assert(RetargetingConstraint<CenterOfMassSupport>);
+
+}  // namespace retarget

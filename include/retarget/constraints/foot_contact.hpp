@@ -1,0 +1,145 @@
+#pragma once
+// FootContact: feet that bear weight neither slide nor sink, and stay flat; feet in the air
+// never go below the ground (DESIGN §2.4; the ground is the world's z = 0 plane).
+//
+// A stance foot is anchored where it touched down: its sole origin at (x₀, y₀, 0) and its
+// orientation flat with the touchdown yaw. Its sole's 6-D velocity J_sole ν is then held to the
+// drift correction y = K (anchor − current) — position error for the linear part, the
+// rotation vector log(R_anchor R_soleᵀ) for the angular part — as hard rows J ν ≤ y and
+// −J ν ≤ −y (an equality the active set takes one side of). The gain is deadbeat by default
+// (K = 1/dt: the linearisation's drift of each step is undone by the next), and the correction
+// speed is capped (0.25 m/s, 1 rad/s), so that a foot that touched down tilted or above the
+// ground is put flat on it at a pace the joint velocity limits allow — a correction in one step
+// could make the rows infeasible, and then relaxed.
+// A swing foot's sole corners keep z + J_z ν dt ≥ 0: it may land, not sink.
+//
+// Rows: 12 per foot (a swing foot uses 4, the rest 0·ν ≤ 0), fixed at construction.
+// setStance() is noexcept, per tick; a foot that becomes a stance foot is anchored on the
+// next step.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "retarget/constraints/constraint.hpp"
+#include "retarget/core/error.hpp"
+#include "retarget/kinematics/jacobian.hpp"
+#include "retarget/lie/so3.hpp"
+
+namespace retarget {
+
+class FootContact {
+ public:
+  static constexpr bool needsRows = true;
+  static constexpr int kRowsPerFoot = 12;
+
+  explicit FootContact(const Model& model) : robot_(model.name()) {
+    for (int f = 0; f < model.frameCount(); ++f) frameNames_.push_back(model.frame(f).name);
+    jacobian_.setZero(6, model.nv());
+    point_.setZero(3, model.nv());
+  }
+
+  /// Adds a foot: its sole frame (a URDF link whose origin is on the sole, z along the leg) and
+  /// the sole's rectangle, length × width (m). Feet are added at set-up, before the retargeter
+  /// is built from this constraint. Returns the foot's index. Starts in stance.
+  int addFoot(const std::string& soleFrame, double length, double width) {
+    const auto it = std::find(frameNames_.begin(), frameNames_.end(), soleFrame);
+    if (it == frameNames_.end())
+      throw Error("FootContact: robot '" + robot_ + "' has no link '" + soleFrame + "'");
+    if (!(length > 0.0) || !(width > 0.0) || !std::isfinite(length) || !std::isfinite(width))
+      throw Error("FootContact: foot '" + soleFrame + "': size must be finite and > 0");
+    Foot foot;
+    foot.frame = static_cast<int>(it - frameNames_.begin());
+    foot.length = length;
+    foot.width = width;
+    feet_.push_back(foot);
+    return static_cast<int>(feet_.size()) - 1;
+  }
+
+  /// Stance (true) or swing, from the next step on. False for an unknown index.
+  bool setStance(int foot, bool stance) noexcept {
+    if (foot < 0 || foot >= static_cast<int>(feet_.size())) return false;
+    Foot& f = feet_[static_cast<std::size_t>(foot)];
+    if (stance && !f.stance) f.anchored = false;  // touchdown: anchor where it is
+    f.stance = stance;
+    return true;
+  }
+  bool stance(int foot) const { return feet_[static_cast<std::size_t>(foot)].stance; }
+  int feet() const { return static_cast<int>(feet_.size()); }
+
+  /// Drift-correction gain K (1/s, > 0; capped at 1/dt; default 1/dt).
+  void setGain(double gain) {
+    if (!(gain > 0.0)) throw Error("FootContact: gain must be > 0");
+    gain_ = gain;
+  }
+
+  /// Where stance foot `foot` is held (world; z = 0).
+  const Pose& anchor(int foot) const { return feet_[static_cast<std::size_t>(foot)].anchor; }
+
+  int rows() const { return kRowsPerFoot * static_cast<int>(feet_.size()); }
+
+  void apply(const ConstraintContext& c, QpProblem& p, int firstRow) noexcept {
+    p.A.middleRows(firstRow, rows()).setZero();
+    p.b.segment(firstRow, rows()).setZero();
+    const double K = std::min(gain_, 1.0 / c.dt);
+    for (std::size_t i = 0; i < feet_.size(); ++i) {
+      Foot& foot = feet_[i];
+      const int row = firstRow + kRowsPerFoot * static_cast<int>(i);
+      const Frame& f = c.model.frame(foot.frame);
+      const Pose sole = c.data.oMb[f.body] * f.body_M_frame;
+      if (foot.stance) {
+        if (!foot.anchored) {  // flat on the ground, where it is, facing where it faces
+          const Vector3 x = sole.R.col(0);
+          const double yaw = std::atan2(x.y(), x.x());
+          foot.anchor.R = axisAngle(Vector3::UnitZ(), yaw);
+          foot.anchor.p = Vector3(sole.p.x(), sole.p.y(), 0.0);
+          foot.anchored = true;
+        }
+        frameJacobian(c.model, c.data, foot.frame, jacobian_);
+        Eigen::Matrix<double, 6, 1> y;
+        y.head<3>() = K * (foot.anchor.p - sole.p);
+        y.tail<3>() = K * log(foot.anchor.R * sole.R.transpose());
+        const double speed = y.head<3>().norm(), turn = y.tail<3>().norm();
+        if (speed > maxSpeed_) y.head<3>() *= maxSpeed_ / speed;
+        if (turn > maxTurnRate_) y.tail<3>() *= maxTurnRate_ / turn;
+        for (int k = 0; k < 6; ++k) {
+          p.A.row(row + 2 * k) = jacobian_.row(k);
+          p.b[row + 2 * k] = y[k];
+          p.A.row(row + 2 * k + 1) = -jacobian_.row(k);
+          p.b[row + 2 * k + 1] = -y[k];
+        }
+      } else {  // swing: no corner below the ground after the step
+        int r = row;
+        for (const double sx : {-0.5, 0.5})
+          for (const double sy : {-0.5, 0.5}) {
+            const Vector3 corner = sole.act(Vector3(sx * foot.length, sy * foot.width, 0.0));
+            pointJacobian(c.model, c.data, f.body, corner, point_);
+            p.A.row(r) = -point_.row(2);
+            p.b[r] = corner.z() / c.dt;
+            ++r;
+          }
+      }
+    }
+  }
+
+ private:
+  struct Foot {
+    int frame = 0;
+    double length = 0, width = 0;
+    bool stance = true, anchored = false;
+    Pose anchor;
+  };
+
+  std::string robot_;
+  std::vector<std::string> frameNames_;
+  std::vector<Foot> feet_;
+  double gain_ = std::numeric_limits<double>::infinity();
+  double maxSpeed_ = 0.25, maxTurnRate_ = 1.0;  // m/s, rad/s: the correction's caps
+  Eigen::MatrixXd jacobian_, point_;
+};
+static_assert(RetargetingConstraint<FootContact>);
+
+}  // namespace retarget

@@ -1,0 +1,314 @@
+// Balance (issue 7): CenterOfMassSupport and FootContact. What each CoM test guards:
+//  - the support hull is the convex hull of the stance soles' corners (every corner inside,
+//    every vertex a corner, counter-clockwise), from forward kinematics computed here;
+//  - a person leaning far forward, retargeted with the constraint: after every step the robot's
+//    CoM (computed here, from the output posture) projects inside the start-of-step hull shrunk
+//    by the margin, to first order (1 mm); without the constraint the same stream leaves the
+//    hull by centimetres (the test can fail);
+//  - no stance foot: the rows are inactive; one foot: the hull is that sole;
+//  - the step with the constraint allocates nothing.
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <random>
+#include <type_traits>
+
+#include "allocation_counter.hpp"
+#include "retarget/constraints/center_of_mass_support.hpp"
+#include "retarget/constraints/foot_contact.hpp"
+#include "retarget/kinematics/center_of_mass.hpp"
+#include "retarget/model/urdf.hpp"
+#include "retarget/retargeting/retargeter.hpp"
+#include "robot_motion.hpp"
+#include "support.hpp"
+
+using namespace retarget;
+
+namespace {
+
+using Balanced =
+    Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, CenterOfMassSupport>;
+
+Model humanoid() {
+  return loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
+}
+
+CenterOfMassSupport feet(const Model& model) {
+  CenterOfMassSupport support(model);
+  support.addFoot("l_sole", 0.16, 0.08);
+  support.addFoot("r_sole", 0.16, 0.08);
+  support.setMargin(0.01);
+  return support;
+}
+
+/// The robot's own posture as targets, with the chest, head and arms turned forward by `lean`
+/// about the world y axis (a person bowing): the CoM goes forward of the feet.
+HumanFrame leaning(const Model& model, const LinkMap& map, double lean) {
+  Data data(model);
+  forwardKinematics(model, data, Pose{Matrix3::Identity(), Vector3(0, 0, 0.9)},
+                    Eigen::VectorXd::Zero(model.variableCount()));
+  HumanFrame frame(static_cast<int>(map.segments.size()));
+  const Matrix3 bow = axisAngle(Vector3::UnitY(), lean);
+  for (const MappedLink& link : map.links) {
+    const Frame& f = model.frame(model.frameIndex(link.robotLink));
+    Matrix3 R = data.oMb[f.body].R * f.body_M_frame.R;
+    const bool upper = link.robotLink.find("hip") == std::string::npos &&
+                       link.robotLink.find("leg") == std::string::npos &&
+                       link.robotLink.find("ankle") == std::string::npos &&
+                       link.robotLink.find("foot") == std::string::npos &&
+                       link.robotLink.find("root") == std::string::npos;
+    if (upper) R = bow * R;
+    frame.orientations[link.segment] = Quaternion(R);
+  }
+  return frame;
+}
+
+struct Run {
+  double worstInside = -1e9;  // max over ticks of the CoM's signed distance past the shrunk hull
+  double worstHullCheck = 0;  // a stance corner outside the hull (should be 0)
+};
+
+/// Signed distance of p past the polygon (≤ 0 inside), polygon CCW.
+double outside(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& p) {
+  double worst = -1e9;
+  for (std::size_t e = 0; e < hull.size(); ++e) {
+    const Eigen::Vector2d a = hull[e], b = hull[(e + 1) % hull.size()];
+    const Eigen::Vector2d n = Eigen::Vector2d(b.y() - a.y(), a.x() - b.x()).normalized();
+    worst = std::max(worst, n.dot(p - a));
+  }
+  return worst;
+}
+
+template <class R>
+Run bow(R& rt, const Model& model, const LinkMap& map) {
+  constexpr bool constrained = std::is_same_v<R, Balanced>;
+  Run run;
+  Data data(model);
+  const int feetFrames[] = {model.frameIndex("l_sole"), model.frameIndex("r_sole")};
+  for (int k = 0; k <= 200; ++k) {  // bow down to 80° over 2 s
+    rt.setTargets(leaning(model, map, 1.4 * std::min(1.0, k / 150.0)));
+    // The hull at the start of the step, from the corners computed here.
+    forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+    std::vector<Eigen::Vector2d> corners;
+    for (const int f : feetFrames) {
+      const Pose sole = updateFramePlacement(model, data, f);
+      for (const double sx : {-0.08, 0.08})
+        for (const double sy : {-0.04, 0.04})
+          corners.push_back(sole.act(Vector3(sx, sy, 0)).head<2>());
+    }
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    if constexpr (constrained) {
+      const CenterOfMassSupport& support = rt.template constraint<CenterOfMassSupport>();
+      std::vector<Eigen::Vector2d> hull;
+      for (int i = 0; i < support.hullSize(); ++i) hull.push_back(support.hullVertex(i));
+      REQUIRE(hull.size() >= 3);
+      for (const Eigen::Vector2d& c : corners)
+        run.worstHullCheck = std::max(run.worstHullCheck, outside(hull, c));
+      for (const Eigen::Vector2d& v : hull) {
+        double nearest = 1e9;
+        for (const Eigen::Vector2d& c : corners) nearest = std::min(nearest, (c - v).norm());
+        run.worstHullCheck = std::max(run.worstHullCheck, nearest);
+      }
+      forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+      const Vector3 com = centerOfMass(model, data);
+      run.worstInside = std::max(run.worstInside, outside(hull, com.head<2>()) + 0.01);
+    } else {
+      // The same hull, built here from the corners (the constraint is not there to ask).
+      std::sort(corners.begin(), corners.end(), [](auto& a, auto& b) { return a.x() < b.x(); });
+      forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+      const Vector3 com = centerOfMass(model, data);
+      double ahead = -1e9;  // forward of the front corners, the way a bow tips
+      for (const auto& c : corners) ahead = std::max(ahead, c.x());
+      run.worstInside = std::max(run.worstInside, com.x() - ahead + 0.01);
+    }
+  }
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("Centre of mass support: a bow keeps the CoM over the feet", "[balance]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  Balanced rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), feet(model));
+  rt.initialize(leaning(model, map, 0.0));
+  const Run with = bow(rt, model, map);
+  DefaultRetargeter free(model, map);
+  free.initialize(leaning(model, map, 0.0));
+  const Run without = bow(free, model, map);
+  std::printf(
+      "CoM past the support hull shrunk by 1 cm: with the constraint %.2f mm, without "
+      "%.1f mm (worst over the bow)\n",
+      1000 * with.worstInside, 1000 * without.worstInside);
+  CHECK(with.worstHullCheck < 1e-9);
+  CHECK(with.worstInside < 1e-3);     // first order in dt: within a millimetre
+  CHECK(without.worstInside > 0.02);  // the bow tips the unconstrained robot (28 mm)
+}
+
+TEST_CASE("Centre of mass support: stance changes, bad feet, no allocation", "[balance]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  Balanced rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), feet(model));
+  rt.initialize(leaning(model, map, 0.0));
+  CenterOfMassSupport& support = rt.constraint<CenterOfMassSupport>();
+  support.setStance(0, false);  // on the right foot only: the hull is that sole
+  rt.setTargets(leaning(model, map, 0.1));
+  rt.step(0.01);
+  CHECK(support.hullSize() == 4);
+  support.setStance(1, false);  // in flight: no rows
+  rt.step(0.01);
+  CHECK(support.hullSize() == 0);
+  CHECK(rt.status() == Status::Ok);
+  CHECK_THROWS_WITH(support.addFoot("no_sole", 0.1, 0.05), Catch::Contains("no_sole"));
+  CHECK_THROWS_WITH(support.addFoot("l_sole", -0.1, 0.05), Catch::Contains("size"));
+  CHECK(!support.setStance(7, true));
+  support.setStance(0, true);
+  support.setStance(1, true);
+  std::vector<HumanFrame> frames;
+  for (int k = 0; k < 50; ++k) frames.push_back(leaning(model, map, 0.02 * k));
+  test::AllocationCounter counter;
+  for (const HumanFrame& f : frames) {
+    rt.setTargets(f);
+    rt.step(0.01);
+  }
+  CHECK(counter.count() == 0);
+}
+
+// ------------------------------------------------------------------ foot contact
+// What it guards: a stance foot neither slides nor sinks nor tilts while the person's targets
+// wander (slip and height of the sole origin and of its corners, computed here from the output
+// posture), where the unconstrained step lets it slide by centimetres; a swing foot's corners
+// never go below the ground though its targets push it down; a foot that touches down tilted
+// is put flat on the ground; the step stays allocation-free.
+
+namespace {
+
+using Grounded =
+    Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact>;
+
+FootContact soles(const Model& model) {
+  FootContact contact(model);
+  contact.addFoot("l_sole", 0.16, 0.08);
+  contact.addFoot("r_sole", 0.16, 0.08);
+  return contact;
+}
+
+/// The standing posture's targets, every link turned by a slowly wandering rotation.
+struct Wander {
+  Wander(const Model& model, const LinkMap& map) : still(leaning(model, map, 0.0)), rng(4) {
+    turns.assign(still.orientations.size(), Vector3::Zero());
+    rates.assign(still.orientations.size(), Vector3::Zero());
+  }
+  HumanFrame next(double amplitude) {
+    HumanFrame f = still;
+    for (std::size_t i = 0; i < turns.size(); ++i) {
+      rates[i] = 0.97 * rates[i] + 0.02 * randomUnitVector(rng);
+      turns[i] += rates[i];
+      if (turns[i].norm() > amplitude) turns[i] *= amplitude / turns[i].norm();
+      f.orientations[i] = Quaternion(exp(turns[i]) * still.orientations[i].toRotationMatrix());
+    }
+    return f;
+  }
+  HumanFrame still;
+  std::mt19937_64 rng;
+  std::vector<Vector3> turns, rates;
+};
+
+struct Soles {
+  double slip = 0, lowest = 1e9, highest = -1e9, tilt = 0;
+};
+
+/// Slip (xy from the first tick's place), lowest and highest corner, tilt (rad) of a sole.
+void measure(const Model& model, Data& data, const Pose& base, const Eigen::VectorXd& s, int frame,
+             const Vector3& start, Soles& out) {
+  forwardKinematics(model, data, base, s);
+  const Pose sole = updateFramePlacement(model, data, frame);
+  out.slip = std::max(out.slip, (sole.p - start).head<2>().norm());
+  for (const double sx : {-0.08, 0.08})
+    for (const double sy : {-0.04, 0.04}) {
+      const double z = sole.act(Vector3(sx, sy, 0)).z();
+      out.lowest = std::min(out.lowest, z);
+      out.highest = std::max(out.highest, z);
+    }
+  out.tilt = std::max(out.tilt, std::acos(std::min(1.0, sole.R(2, 2))));
+}
+
+}  // namespace
+
+TEST_CASE("Foot contact: stance feet stay put, flat on the ground", "[balance]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));
+  DefaultRetargeter free(model, map);
+  Wander wander(model, map), same(model, map);
+  rt.initialize(wander.still);
+  free.initialize(wander.still);
+  Data data(model);
+  const int left = model.frameIndex("l_sole");
+  rt.setTargets(wander.still);
+  REQUIRE(rt.step(0.01) == Status::Ok);  // the first step puts the feet on the ground
+  forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+  const Vector3 start = updateFramePlacement(model, data, left).p;
+  CHECK(std::abs(start.z()) < 1e-6);
+  forwardKinematics(model, data, free.basePose(), free.jointPositions());
+  const Vector3 freeStart = updateFramePlacement(model, data, left).p;
+  Soles with, without;
+  for (int k = 0; k < 400; ++k) {
+    rt.setTargets(wander.next(0.5));
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    measure(model, data, rt.basePose(), rt.jointPositions(), left, start, with);
+    free.setTargets(same.next(0.5));
+    free.step(0.01);
+    measure(model, data, free.basePose(), free.jointPositions(), left, freeStart, without);
+  }
+  std::printf(
+      "stance foot over 4 s of wandering targets: slip %.3f mm, corners %.3f..%.3f mm, "
+      "tilt %.4f deg (without FootContact: slip %.1f mm)\n",
+      1000 * with.slip, 1000 * with.lowest, 1000 * with.highest, with.tilt * 180 / kPi,
+      1000 * without.slip);
+  CHECK(with.slip < 1e-3);
+  CHECK(with.lowest > -1e-3);
+  CHECK(with.highest < 1e-3);
+  CHECK(without.slip > 0.01);
+}
+
+TEST_CASE("Foot contact: a swing foot does not sink; touchdown flattens it", "[balance]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));
+  Wander wander(model, map);
+  rt.initialize(wander.still);
+  rt.setTargets(wander.still);
+  rt.step(0.01);
+  FootContact& contact = rt.constraint<FootContact>();
+  contact.setStance(0, false);  // lift the left foot ...
+  Data data(model);
+  const int left = model.frameIndex("l_sole");
+  Soles swing;
+  for (int k = 0; k < 300; ++k) {  // ... while its targets wander, down into the ground too
+    rt.setTargets(wander.next(0.8));
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    measure(model, data, rt.basePose(), rt.jointPositions(), left, Vector3::Zero(), swing);
+  }
+  std::printf("swing foot: lowest corner %.3f mm, highest %.1f mm\n", 1000 * swing.lowest,
+              1000 * swing.highest);
+  CHECK(swing.lowest > -1e-3);
+  CHECK(swing.highest > 0.005);  // it did leave the ground
+  contact.setStance(0, true);    // touchdown wherever it is: flat on the ground in 0.3 s
+  rt.setTargets(wander.still);
+  for (int k = 0; k < 30; ++k) REQUIRE(rt.step(0.01) == Status::Ok);
+  Soles landed;
+  measure(model, data, rt.basePose(), rt.jointPositions(), left, Vector3::Zero(), landed);
+  CHECK(std::abs(landed.lowest) < 1e-3);
+  CHECK(std::abs(landed.highest) < 1e-3);
+  CHECK(landed.tilt < 1e-3);
+  CHECK(std::abs(contact.anchor(0).p.z()) == 0.0);
+  std::vector<HumanFrame> frames;
+  for (int k = 0; k < 50; ++k) frames.push_back(wander.next(0.5));
+  test::AllocationCounter counter;
+  for (const HumanFrame& f : frames) {
+    rt.setTargets(f);
+    rt.step(0.01);
+  }
+  CHECK(counter.count() == 0);
+}
