@@ -19,3 +19,7 @@ links:
   - {human: LeftLowerLeg, robot: l_lower_leg}
   - {human: LeftFoot, robot: l_foot}
 calibration: {frame: npose}
+# Balance and contacts (retarget run --contacts --balance): the soles, 16 × 8 cm.
+feet:
+  left: {frame: l_sole, size: [0.16, 0.08]}
+  right: {frame: r_sole, size: [0.16, 0.08]}

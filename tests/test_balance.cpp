@@ -16,9 +16,13 @@
 #include "allocation_counter.hpp"
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
+#include "retarget/generators/human_motion.hpp"
+#include "retarget/io/mapping.hpp"
+#include "retarget/io/retarget_motion.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/retargeting/retargeter.hpp"
+#include "retarget/retargeting/stance_detector.hpp"
 #include "robot_motion.hpp"
 #include "support.hpp"
 
@@ -311,4 +315,90 @@ TEST_CASE("Foot contact: a swing foot does not sink; touchdown flattens it", "[b
     rt.step(0.01);
   }
   CHECK(counter.count() == 0);
+}
+
+// ------------------------------------------------------------------ offline: files to feet
+// What it guards: the mapping file's `feet` entry parses (and its faults name file and line);
+// the stance detector's hysteresis; the offline loop with --contacts --balance on the shipped
+// humanoid and person keeps the stance soles put and on the ground and the CoM over them,
+// measured from the written postures, where the same run without them does not.
+
+TEST_CASE("Mapping files: feet", "[balance]") {
+  const std::string head =
+      "floating_base: true\nbase: {human: Pelvis, robot: root_link}\n"
+      "links:\n  - {human: T8, robot: chest}\n";
+  const MappingFile m = parseMapping(
+      head +
+          "feet:\n  left: {frame: l_foot, size: [0.2, 0.1], offset: [0.04, 0, -0.08]}\n"
+          "  right: {frame: r_sole, size: [0.12, 0.06], human: RightToe}\n",
+      "feet.yaml");
+  REQUIRE(m.feet.size() == 2);
+  CHECK(m.feet[0].frame == "l_foot");
+  CHECK(m.feet[0].human == "LeftFoot");
+  CHECK(m.feet[0].offset.z() == -0.08);
+  CHECK(m.feet[1].human == "RightToe");
+  CHECK(m.feet[1].length == 0.12);
+  CHECK_THROWS_WITH(parseMapping(head + "feet:\n  left: {frame: l_sole}\n", "f.yaml"),
+                    Catch::Contains("f.yaml:6") && Catch::Contains("'size'"));
+  CHECK_THROWS_WITH(parseMapping(head + "feet:\n  middle: {frame: x, size: [1, 1]}\n", "f.yaml"),
+                    Catch::Contains("unknown key 'middle'"));
+  CHECK_THROWS_WITH(
+      parseMapping(head + "feet:\n  left: {frame: l_sole, size: [0.1, -1]}\n", "f.yaml"),
+      Catch::Contains("'size' must be > 0"));
+}
+
+TEST_CASE("Stance detector: height and speed with hysteresis", "[balance]") {
+  StanceDetector detector({0, 1, -1, -1}, 2);
+  HumanFrame frame(2);
+  auto at = [&](double zLeft, double zRight) {
+    frame.positions[0] = Vector3(0, 0.1, zLeft);
+    frame.positions[1] = Vector3(0, -0.1, zRight);
+    detector.update(frame, 0.01);
+    return std::make_pair(detector.stance(0), detector.stance(1));
+  };
+  CHECK(at(0.08, 0.08) == std::make_pair(true, true));   // both at the same height: standing
+  CHECK(at(0.12, 0.08) == std::make_pair(false, true));  // left lifted 4 cm, and fast
+  CHECK(at(0.125, 0.08) == std::make_pair(false, true));
+  CHECK(at(0.10, 0.08) == std::make_pair(false, true));   // 2 cm up, but 2.5 m/s: still swing
+  CHECK(at(0.10, 0.08) == std::make_pair(true, true));    // low and still: stance
+  CHECK(at(0.10, 0.08) == std::make_pair(true, true));    // 2 cm up and still: stays
+  CHECK(at(0.125, 0.08) == std::make_pair(false, true));  // 4.5 cm, but 2.5 m/s: lift-off
+}
+
+TEST_CASE("Offline loop: contacts and balance on the shipped humanoid", "[balance]") {
+  const MappingFile file =
+      loadMapping((test::sourceDir() / "configs/retarget_humanoid.yaml").string());
+  REQUIRE(file.feet.size() == 2);
+  const Model robot = humanoid();
+  const Motion motion = ProceduralHumanMotion{}.record(4.0, 100.0);
+  const LinkMap map = resolveMapping(file, robot, motion);
+  auto run = [&](bool on) {
+    OfflineOptions o;
+    o.contacts = o.balance = on;
+    return retargetMotion<LogMap>(
+        robot, file, map, motion, 0.0,
+        [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o);
+  };
+  const RetargetingSummary off = run(false), on = run(true);
+  std::printf(
+      "humanoid, procedural person, 4 s: CoM over the soles %.1f%% / %.1f%%, slip %.2f / "
+      "%.2f mm, deepest corner %.2f / %.2f mm (off / on)\n",
+      100.0 * off.comInside / std::max(1L, off.supportedFrames),
+      100.0 * on.comInside / std::max(1L, on.supportedFrames), 1000 * off.worstSlip,
+      1000 * on.worstSlip, 1000 * off.worstPenetration, 1000 * on.worstPenetration);
+  REQUIRE(on.supportedFrames > 0);
+  CHECK(on.notOk == 0);
+  CHECK(on.comInside == on.supportedFrames);
+  CHECK(on.worstSlip < 2e-3);
+  CHECK(on.worstPenetration < 1e-3);
+  CHECK(on.meanOverLinks() < off.meanOverLinks() + 0.2);  // the upper body still tracks
+  // --contacts without feet in the mapping is an error naming the file.
+  MappingFile bare = file;
+  bare.feet.clear();
+  OfflineOptions o;
+  o.contacts = true;
+  CHECK_THROWS_WITH(retargetMotion<LogMap>(
+                        robot, bare, map, motion, 0.0,
+                        [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o),
+                    Catch::Contains("feet"));
 }

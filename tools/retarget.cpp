@@ -1,6 +1,7 @@
 // The `retarget` command: retargeting from files.
 //   retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
+//                [--contacts] [--balance] [--smooth SECONDS] [--max-jump RAD]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
@@ -34,6 +35,7 @@ constexpr double kDeg = 180.0 / kPi;
 struct RunOptions {
   std::string robot, map, motion, out, report, errorMap = "log";
   double rate = 0.0;  // 0: one step per input frame
+  OfflineOptions offline;
 };
 
 Motion loadMotion(const std::string& path) {
@@ -48,7 +50,8 @@ Motion loadMotion(const std::string& path) {
 template <class ErrorMap>
 RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, const LinkMap& map,
                                  const Motion& motion, double rate, std::ostream& csv,
-                                 bool progress, report::Recording& recording) {
+                                 bool progress, report::Recording& recording,
+                                 const OfflineOptions& offline) {
   // Header: time, the base pose when floating, the joints as in the URDF.
   csv << "time";
   if (model.floatingBase()) csv << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
@@ -81,7 +84,8 @@ RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, co
           std::fprintf(stderr, "\r  [%-50s] %3d%%", std::string(percent / 2, '#').c_str(), percent);
           lastPercent = percent;
         }
-      });
+      },
+      offline);
   if (progress) std::fprintf(stderr, "\n");
   return summary;
 }
@@ -191,15 +195,28 @@ int run(const RunOptions& o) {
   writeAtomically(o.out, [&](std::ostream& csv) {
     const bool progress = motion.frames.size() > 1000;
     if (o.errorMap == "log")
-      summary = retargetToCsv<LogMap>(model, file, map, motion, o.rate, csv, progress, recording);
+      summary = retargetToCsv<LogMap>(model, file, map, motion, o.rate, csv, progress, recording,
+                                      o.offline);
     else if (o.errorMap == "skewvee")
-      summary = retargetToCsv<SkewVee>(model, file, map, motion, o.rate, csv, progress, recording);
+      summary = retargetToCsv<SkewVee>(model, file, map, motion, o.rate, csv, progress, recording,
+                                       o.offline);
     else
       summary = retargetToCsv<QuaternionError>(model, file, map, motion, o.rate, csv, progress,
-                                               recording);
+                                               recording, o.offline);
   });
   const report::SummaryText text = summaryText(model, map, summary);
   printSummary(model, motion, text, o.errorMap);
+  if (summary.feet)
+    std::printf(
+        "  feet (contacts %s, balance %s): CoM over the stance soles on %.1f%% of %ld "
+        "frames; stance-foot slip %.1f mm at most per stance phase; deepest sole corner "
+        "%.1f mm below the ground\n",
+        o.offline.contacts ? "on" : "off", o.offline.balance ? "on" : "off",
+        summary.supportedFrames ? 100.0 * summary.comInside / summary.supportedFrames : 0.0,
+        summary.supportedFrames, 1000 * summary.worstSlip, 1000 * summary.worstPenetration);
+  if (o.offline.smooth > 0 || std::isfinite(o.offline.maxJump))
+    std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
+                o.offline.smooth, summary.spikes);
   std::printf("  wrote %s\n", o.out.c_str());
   if (!o.report.empty()) {
     try {
@@ -259,6 +276,7 @@ void usage() {
       "usage:\n"
       "  retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv\n"
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
+      "               [--contacts] [--balance] [--smooth SECONDS] [--max-jump RAD]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -292,7 +310,18 @@ int main(int argc, char** argv) {
           o.errorMap = value(i);
         else if (args[i] == "--report")
           o.report = value(i);
-        else if (args[i] == "--rate") {
+        else if (args[i] == "--contacts")
+          o.offline.contacts = true;
+        else if (args[i] == "--balance")
+          o.offline.balance = true;
+        else if (args[i] == "--smooth" || args[i] == "--max-jump") {
+          const std::string flag = args[i], v = value(i);
+          char* end = nullptr;
+          const double x = std::strtod(v.c_str(), &end);
+          if (end == v.c_str() || *end != '\0' || !(x > 0) || !std::isfinite(x))
+            throw Error(flag + ": expected a positive number, got '" + v + "'");
+          (flag == "--smooth" ? o.offline.smooth : o.offline.maxJump) = x;
+        } else if (args[i] == "--rate") {
           const std::string v = value(i);
           o.rate = std::atof(v.c_str());
           if (!(o.rate > 0)) throw Error("--rate: expected a positive rate in Hz, got '" + v + "'");

@@ -35,3 +35,4 @@
 #include "retarget/retargeting/human_frame.hpp"
 #include "retarget/retargeting/link_map.hpp"
 #include "retarget/retargeting/retargeter.hpp"
+#include "retarget/retargeting/stance_detector.hpp"

@@ -38,9 +38,11 @@ class CenterOfMassSupport {
     for (int f = 0; f < model.frameCount(); ++f) frameNames_.push_back(model.frame(f).name);
   }
 
-  /// Adds a foot: its sole frame (a URDF link) and its rectangle, length × width in metres.
+  /// Adds a foot: its sole frame (a URDF link; `offset`: the sole's centre in that frame) and
+  /// its rectangle, length × width in metres.
   /// Returns its index for setStance(). Throws on an unknown frame or a bad size.
-  int addFoot(const std::string& soleFrame, double length, double width) {
+  int addFoot(const std::string& soleFrame, double length, double width,
+              const Vector3& offset = Vector3::Zero()) {
     if (static_cast<int>(feet_.size()) == kMaxFeet)
       throw Error("CenterOfMassSupport: at most " + std::to_string(kMaxFeet) + " feet");
     const auto it = std::find(frameNames_.begin(), frameNames_.end(), soleFrame);
@@ -48,7 +50,7 @@ class CenterOfMassSupport {
       throw Error("CenterOfMassSupport: robot '" + robot_ + "' has no link '" + soleFrame + "'");
     if (!(length > 0.0) || !(width > 0.0) || !std::isfinite(length) || !std::isfinite(width))
       throw Error("CenterOfMassSupport: foot '" + soleFrame + "': size must be finite and > 0");
-    feet_.push_back({static_cast<int>(it - frameNames_.begin()), length, width, true});
+    feet_.push_back({static_cast<int>(it - frameNames_.begin()), length, width, offset, true});
     return static_cast<int>(feet_.size()) - 1;
   }
 
@@ -68,13 +70,15 @@ class CenterOfMassSupport {
   }
   double margin() const { return margin_; }
 
-  int rows() const { return kMaxEdges; }
+  int rows() const { return feet_.empty() ? 0 : kMaxEdges; }  // fixed once the feet are added
 
   /// The hull of the last apply(): vertices counter-clockwise (x, y), count.
   int hullSize() const { return hullSize_; }
   const Eigen::Vector2d& hullVertex(int i) const { return hull_[static_cast<std::size_t>(i)]; }
 
   void apply(const ConstraintContext& c, QpProblem& p, int firstRow) noexcept {
+    hullSize_ = 0;
+    if (feet_.empty()) return;
     p.A.middleRows(firstRow, kMaxEdges).setZero();
     p.b.segment(firstRow, kMaxEdges).setZero();
     // Corners of the stance soles, in the ground plane.
@@ -83,7 +87,8 @@ class CenterOfMassSupport {
     for (const Foot& foot : feet_) {
       if (!foot.stance) continue;
       const Frame& f = c.model.frame(foot.frame);
-      const Pose sole = c.data.oMb[f.body] * f.body_M_frame;
+      Pose sole = c.data.oMb[f.body] * f.body_M_frame;
+      sole.p += sole.R * foot.offset;
       for (const double sx : {-0.5, 0.5})
         for (const double sy : {-0.5, 0.5}) {
           const Vector3 q = sole.act(Vector3(sx * foot.length, sy * foot.width, 0.0));
@@ -112,6 +117,7 @@ class CenterOfMassSupport {
   struct Foot {
     int frame;
     double length, width;
+    Vector3 offset;  // the sole's centre in the frame
     bool stance;
   };
 

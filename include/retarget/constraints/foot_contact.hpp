@@ -42,10 +42,12 @@ class FootContact {
     point_.setZero(3, model.nv());
   }
 
-  /// Adds a foot: its sole frame (a URDF link whose origin is on the sole, z along the leg) and
-  /// the sole's rectangle, length × width (m). Feet are added at set-up, before the retargeter
+  /// Adds a foot: its sole frame (a URDF link whose origin is on the sole, z along the leg, or
+  /// `offset` from it: the sole's centre in the frame) and the sole's rectangle, length × width
+  /// (m). Feet are added at set-up, before the retargeter
   /// is built from this constraint. Returns the foot's index. Starts in stance.
-  int addFoot(const std::string& soleFrame, double length, double width) {
+  int addFoot(const std::string& soleFrame, double length, double width,
+              const Vector3& offset = Vector3::Zero()) {
     const auto it = std::find(frameNames_.begin(), frameNames_.end(), soleFrame);
     if (it == frameNames_.end())
       throw Error("FootContact: robot '" + robot_ + "' has no link '" + soleFrame + "'");
@@ -55,6 +57,7 @@ class FootContact {
     foot.frame = static_cast<int>(it - frameNames_.begin());
     foot.length = length;
     foot.width = width;
+    foot.offset = offset;
     feet_.push_back(foot);
     return static_cast<int>(feet_.size()) - 1;
   }
@@ -76,6 +79,15 @@ class FootContact {
     gain_ = gain;
   }
 
+  /// World pose of a foot's sole centre (needs forward kinematics in `data`).
+  Pose solePose(const Model& model, const Data& data, int foot) const {
+    const Foot& ft = feet_[static_cast<std::size_t>(foot)];
+    const Frame& f = model.frame(ft.frame);
+    Pose sole = data.oMb[f.body] * f.body_M_frame;
+    sole.p += sole.R * ft.offset;
+    return sole;
+  }
+
   /// Where stance foot `foot` is held (world; z = 0).
   const Pose& anchor(int foot) const { return feet_[static_cast<std::size_t>(foot)].anchor; }
 
@@ -89,7 +101,8 @@ class FootContact {
       Foot& foot = feet_[i];
       const int row = firstRow + kRowsPerFoot * static_cast<int>(i);
       const Frame& f = c.model.frame(foot.frame);
-      const Pose sole = c.data.oMb[f.body] * f.body_M_frame;
+      Pose sole = c.data.oMb[f.body] * f.body_M_frame;
+      sole.p += sole.R * foot.offset;
       if (foot.stance) {
         if (!foot.anchored) {  // flat on the ground, where it is, facing where it faces
           const Vector3 x = sole.R.col(0);
@@ -99,8 +112,18 @@ class FootContact {
           foot.anchored = true;
         }
         frameJacobian(c.model, c.data, foot.frame, jacobian_);
+        if (!foot.offset.isZero())  // the sole centre's velocity: v + ω × (R offset)
+          jacobian_.topRows<3>().noalias() -= hat(sole.R * foot.offset) * jacobian_.bottomRows<3>();
+        // While a foot that touched down tilted is turned flat, its centre is held as high as
+        // keeps its lowest corner on the ground (not in it); flat, that height is 0.
+        double lowest = 0.0;
+        for (const double sx : {-0.5, 0.5})
+          for (const double sy : {-0.5, 0.5})
+            lowest = std::min(lowest, (sole.R * Vector3(sx * foot.length, sy * foot.width, 0)).z());
+        Vector3 target = foot.anchor.p;
+        target.z() = -lowest;
         Eigen::Matrix<double, 6, 1> y;
-        y.head<3>() = K * (foot.anchor.p - sole.p);
+        y.head<3>() = K * (target - sole.p);
         y.tail<3>() = K * log(foot.anchor.R * sole.R.transpose());
         const double speed = y.head<3>().norm(), turn = y.tail<3>().norm();
         if (speed > maxSpeed_) y.head<3>() *= maxSpeed_ / speed;
@@ -129,6 +152,7 @@ class FootContact {
   struct Foot {
     int frame = 0;
     double length = 0, width = 0;
+    Vector3 offset = Vector3::Zero();  // the sole's centre in the frame
     bool stance = true, anchored = false;
     Pose anchor;
   };

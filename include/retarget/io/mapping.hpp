@@ -23,6 +23,9 @@
 //   regularization: 1.0e-4
 //   remove_turning: true           # fixed base: take the pelvis's turning out of every frame
 //                                  # (default true; a fixed robot cannot turn with the person)
+//   feet:                          # balance and contacts (retarget run --balance --contacts)
+//     left:  {frame: l_sole, size: [0.12, 0.06]}         # sole frame, length × width (m)
+//     right: {frame: r_foot, size: [0.2, 0.1], offset: [0.04, 0, -0.08], human: RightFoot}
 //   robot_forward: [-1, 0, 0]      # the base link's forward axis (default +x, as REP 103 has it;
 //                                  # iCub's root_link faces −x); calibration turns the person to
 //                                  # face the same way
@@ -76,6 +79,16 @@ struct MappingFile {
   std::optional<double> jointVelocityLimit;
   std::optional<double> regularization;
   Vector3 robotForward = Vector3::UnitX();
+  /// The feet for balance and contact (`feet: {left: {frame, size: [length, width], offset,
+  /// human}, right: ...}`): the sole frame, its rectangle, the sole centre in that frame, and
+  /// the human segment whose motion says when the foot is in stance.
+  struct Foot {
+    std::string side, frame, human;
+    double length = 0, width = 0;
+    Vector3 offset = Vector3::Zero();
+    int line = 0;
+  };
+  std::vector<Foot> feet;
   bool removeTurning = true;  // fixed base only
 };
 
@@ -185,7 +198,7 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
     throw Error(file + ": a mapping file is a YAML mapping (floating_base, links, ...)");
   y.onlyKeys(root,
              {"floating_base", "base", "links", "calibration", "joints", "joint_velocity_limit",
-              "regularization", "robot_forward", "remove_turning"},
+              "regularization", "robot_forward", "remove_turning", "feet"},
              "mapping");
   MappingFile m;
   m.source = file;
@@ -300,6 +313,31 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
     m.robotForward = Vector3(f[0], f[1], f[2]);
     if (std::hypot(m.robotForward.x(), m.robotForward.y()) < 1e-6)
       y.fail(root["robot_forward"], "'robot_forward' must not be vertical");
+  }
+  if (const YAML::Node feet = root["feet"]) {
+    y.onlyKeys(feet, {"left", "right"}, "feet");
+    for (const char* side : {"left", "right"}) {
+      const YAML::Node f = feet[side];
+      if (!f) continue;
+      y.onlyKeys(f, {"frame", "size", "offset", "human"}, std::string("feet.") + side);
+      MappingFile::Foot foot;
+      foot.side = side;
+      foot.line = y.line(f);
+      if (!f["frame"]) y.fail(f, std::string("feet.") + side + ": missing key 'frame'");
+      foot.frame = y.text(f["frame"], "frame");
+      if (!f["size"]) y.fail(f, std::string("feet.") + side + ": missing key 'size'");
+      const auto size = y.numbers(f["size"], 2, "size");
+      if (!(size[0] > 0) || !(size[1] > 0)) y.fail(f["size"], "'size' must be > 0 (length, width)");
+      foot.length = size[0];
+      foot.width = size[1];
+      if (f["offset"]) {
+        const auto o = y.numbers(f["offset"], 3, "offset");
+        foot.offset = Vector3(o[0], o[1], o[2]);
+      }
+      foot.human = f["human"] ? y.text(f["human"], "human")
+                              : std::string(side == std::string("left") ? "LeftFoot" : "RightFoot");
+      m.feet.push_back(foot);
+    }
   }
   if (root["joint_velocity_limit"]) {
     m.jointVelocityLimit = y.number(root["joint_velocity_limit"], "joint_velocity_limit");

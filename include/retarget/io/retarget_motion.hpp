@@ -7,14 +7,21 @@
 // `onFrame(frame, basePose, jointPositions, linkErrors)` (rad per mapped link) if it takes four.
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 #include <vector>
 
+#include "retarget/constraints/center_of_mass_support.hpp"
+#include "retarget/constraints/foot_contact.hpp"
+#include "retarget/filters/minimum_jerk.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/motion.hpp"
+#include "retarget/kinematics/center_of_mass.hpp"
 #include "retarget/retargeting/retargeter.hpp"
+#include "retarget/retargeting/stance_detector.hpp"
 
 namespace retarget {
 
@@ -29,15 +36,83 @@ struct RetargetingSummary {
     for (std::size_t i = 0; i < errorSum.size(); ++i) m += meanError(int(i));
     return errorSum.empty() ? 0.0 : m / double(errorSum.size());
   }
+  // Physical plausibility of the output (when the mapping file names the feet), measured from
+  // the written postures whatever the options: frames whose CoM projects inside the stance
+  // soles' hull (of the frames with a foot in stance), the largest slip of a stance foot within
+  // one stance phase (m), the deepest sole corner below the ground (m).
+  bool feet = false;
+  long supportedFrames = 0, comInside = 0;
+  double worstSlip = 0, worstPenetration = 0;
+  long spikes = 0;  // joint references limited by the smoothing filter's spike rejection
 };
+
+/// What the offline loop adds to the plain retargeting (all off by default).
+struct OfflineOptions {
+  bool contacts = false;  // FootContact: stance feet neither slide nor sink; swing feet above
+  bool balance = false;   // CenterOfMassSupport: CoM over the stance feet
+  double smooth = 0.0;    // s: MinimumJerk horizon on the written joints (0: off)
+  double maxJump = std::numeric_limits<double>::infinity();  // rad per frame: spike rejection
+};
+
+namespace detail {
+
+/// Whether p lies in the convex hull of `points` (at least 3, any order): p is inside when no
+/// hull edge has it strictly outside, i.e. for every edge direction some point lies further.
+inline bool insideHull(std::vector<Eigen::Vector2d> points, const Eigen::Vector2d& p) {
+  std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<Eigen::Vector2d> hull(2 * points.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (std::size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  if (k < 4) return false;  // fewer than 3 distinct vertices
+  for (std::size_t e = 0; e + 1 < k; ++e)
+    if (cross(hull[e], hull[e + 1], p) < -1e-12) return false;
+  return true;
+}
+
+}  // namespace detail
 
 template <class ErrorMap, class OnFrame>
 RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, const LinkMap& map,
-                                  const Motion& motion, double rate, OnFrame&& onFrame) {
+                                  const Motion& motion, double rate, OnFrame&& onFrame,
+                                  const OfflineOptions& offline = {}) {
   if (motion.frames.empty()) throw Error(motion.source + ": the motion has no frame");
   RetargeterOptions options;
   if (file.regularization) options.regularization = *file.regularization;
-  Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map, options);
+  // The feet, for the constraints (when asked for) and for the measurements (always).
+  if ((offline.contacts || offline.balance) && file.feet.empty())
+    throw Error(file.source + ": --contacts and --balance need the feet (a 'feet' entry)");
+  FootContact contact(model);
+  CenterOfMassSupport support(model);
+  std::array<int, StanceDetector::kMaxFeet> footSegments{-1, -1, -1, -1};
+  std::vector<int> soleFrames;
+  for (std::size_t i = 0; i < file.feet.size(); ++i) {
+    const MappingFile::Foot& f = file.feet[i];
+    const std::string at = file.source + ":" + std::to_string(f.line) + ": feet." + f.side + ": ";
+    if (model.findFrame(f.frame) < 0)
+      throw Error(at + "robot '" + model.name() + "' has no link '" + f.frame + "'");
+    footSegments[i] = motion.findSegment(f.human);
+    if (footSegments[i] < 0)
+      throw Error(at + "the motion has no segment '" + f.human + "' (set 'human')");
+    if (offline.contacts) contact.addFoot(f.frame, f.length, f.width, f.offset);
+    if (offline.balance) support.addFoot(f.frame, f.length, f.width, f.offset);
+    soleFrames.push_back(model.findFrame(f.frame));
+  }
+  Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact,
+             CenterOfMassSupport>
+      rt(model, map, options, JointPositionLimits(model), JointVelocityLimits(model), contact,
+         support);
   if (file.jointVelocityLimit)
     rt.template constraint<JointVelocityLimits>().setAll(*file.jointVelocityLimit);
   for (const auto& [joint, o] : file.joints) {
@@ -53,18 +128,65 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   }
   rt.initialize(motion.frames.front());
 
+  const int feet = static_cast<int>(file.feet.size());
+  Data data(model);
+  // A sole's centre and corners, at the posture in `data`.
+  auto solePose = [&](int i) -> Pose {
+    const Frame& fr = model.frame(soleFrames[std::size_t(i)]);
+    Pose sole = data.oMb[fr.body] * fr.body_M_frame;
+    sole.p += sole.R * file.feet[std::size_t(i)].offset;
+    return sole;
+  };
+  auto corner = [&](int i, const Pose& sole, int c) -> Vector3 {
+    const MappingFile::Foot& f = file.feet[std::size_t(i)];
+    return sole.act(Vector3((c & 1 ? 0.5 : -0.5) * f.length, (c & 2 ? 0.5 : -0.5) * f.width, 0.0));
+  };
+  // The ground is z = 0 of the output world, with the lowest sole on it at the first frame.
+  if (feet > 0 && model.floatingBase()) {
+    forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < feet; ++i)
+      for (int c = 0; c < 4; ++c) lowest = std::min(lowest, corner(i, solePose(i), c).z());
+    Pose base = rt.basePose();
+    base.p.z() -= lowest;
+    rt.setConfiguration(base, rt.jointPositions());
+  }
+  // Stance from the person's feet: MVNX contacts when the file has them, else height (above
+  // the lower foot) and speed.
+  StanceDetector detector(footSegments, feet);
+  const bool mvnxContacts = !motion.footContacts.empty() && feet == 2;
+  auto stanceAt = [&](std::size_t k, int foot) {
+    if (!mvnxContacts) return detector.stance(foot);
+    const auto& c = motion.footContacts[k];  // LeftHeel, LeftToe, RightHeel, RightToe
+    const bool left = file.feet[std::size_t(foot)].side == "left";
+    return left ? (c[0] || c[1]) : (c[2] || c[3]);
+  };
+
+  MinimumJerk smoother(model, offline.smooth > 0 ? offline.smooth : 1.0, offline.maxJump);
+  const bool smoothing = offline.smooth > 0 || std::isfinite(offline.maxJump);
+  Eigen::VectorXd written;
+
   RetargetingSummary sum;
+  sum.feet = feet > 0;
   const int links = rt.linkCount();
   sum.errorSum.assign(links, 0.0);
   sum.errorMax.assign(links, 0.0);
   sum.limitContacts.assign(model.variableCount(), 0);
   sum.stepMicros.reserve(motion.frames.size());
+  std::vector<char> wasStance(std::size_t(feet), 0);
+  std::vector<Vector3> touchdown(std::size_t(feet), Vector3::Zero());
   HumanFrame between = motion.frames.front();
   for (std::size_t k = 0; k < motion.frames.size(); ++k) {
     const HumanFrame& frame = motion.frames[k];
     if (k > 0) {
       const HumanFrame& previous = motion.frames[k - 1];
       const double interval = frame.time - previous.time;
+      detector.update(frame, interval);
+      for (int i = 0; i < feet; ++i) {
+        const bool stance = stanceAt(k, i);
+        rt.template constraint<FootContact>().setStance(i, stance);
+        rt.template constraint<CenterOfMassSupport>().setStance(i, stance);
+      }
       const int substeps = rate > 0 ? std::max(1, int(std::lround(interval * rate))) : 1;
       for (int j = 1; j <= substeps; ++j) {
         const HumanFrame* target = &frame;
@@ -86,17 +208,50 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
                 .count());
         sum.notOk += status != Status::Ok;
       }
+      if (smoothing) {
+        smoother.update(rt.jointPositions(), interval);
+        sum.spikes += smoother.spikes();
+      }
+    } else if (smoothing) {
+      smoother.reset(rt.jointPositions());
     }
     const Eigen::VectorXd& error = rt.trackingErrors();
     for (int i = 0; i < links; ++i) {
       sum.errorSum[i] += error[i];
       sum.errorMax[i] = std::max(sum.errorMax[i], error[i]);
     }
-    const Eigen::VectorXd& s = rt.jointPositions();
+    written = smoothing ? smoother.position() : rt.jointPositions();
+    const Eigen::VectorXd& s = written;
     for (int v = 0; v < model.variableCount(); ++v) {
       const JointLimits& l = model.variable(v).limits;
       const double margin = 1e-9 * (1 + std::abs(s[v]));
       sum.limitContacts[v] += s[v] <= l.lower + margin || s[v] >= l.upper - margin;
+    }
+    if (feet > 0) {  // the measurements, from the written posture
+      forwardKinematics(model, data, rt.basePose(), s);
+      const Vector3 com = centerOfMass(model, data);
+      std::vector<Eigen::Vector2d> corners;
+      for (int i = 0; i < feet; ++i) {
+        const Pose sole = solePose(i);
+        for (int c = 0; c < 4; ++c)
+          sum.worstPenetration = std::max(sum.worstPenetration, -corner(i, sole, c).z());
+        const bool stance = k > 0 ? stanceAt(k, i) : true;
+        if (stance) {
+          if (!wasStance[std::size_t(i)]) touchdown[std::size_t(i)] = sole.p;
+          sum.worstSlip =
+              std::max(sum.worstSlip, std::hypot(sole.p.x() - touchdown[std::size_t(i)].x(),
+                                                 sole.p.y() - touchdown[std::size_t(i)].y()));
+          for (int c = 0; c < 4; ++c) {
+            const Vector3 q = corner(i, sole, c);
+            corners.emplace_back(q.x(), q.y());
+          }
+        }
+        wasStance[std::size_t(i)] = stance;
+      }
+      if (!corners.empty()) {
+        ++sum.supportedFrames;
+        sum.comInside += detail::insideHull(corners, Eigen::Vector2d(com.x(), com.y()));
+      }
     }
     if constexpr (std::is_invocable_v<OnFrame&, const HumanFrame&, const Pose&,
                                       const Eigen::VectorXd&, const Eigen::VectorXd&>)
