@@ -2,11 +2,14 @@
 // integrated) on the links a whole-body retargeting maps, at 200 Hz. The "human" is the robot's
 // own motion through a seeded sum of sinusoids whose swing exceeds the joint limits by a fifth,
 // so that limits are active on a share of the ticks and the active set changes as a suit
-// stream's does. Variants: the error map (skewvee, quaternion; default log) and the backend
-// (dls: damped least squares, clamped).
+// stream's does. Variants: the error map (skewvee, quaternion; default log), the backend
+// (dls: damped least squares, clamped), and balance (FootContact and CenterOfMassSupport with
+// both feet in stance, the base turning and swaying in place instead of travelling).
 
 #include <random>
 
+#include "retarget/constraints/center_of_mass_support.hpp"
+#include "retarget/constraints/foot_contact.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/qp/damped_least_squares.hpp"
 #include "retarget/retargeting/retargeter.hpp"
@@ -18,7 +21,8 @@ namespace {
 constexpr double kDt = 0.005;  // 200 Hz
 
 /// Frames of the robot's own motion seen through its mapped links (segment i = link i).
-std::vector<HumanFrame> targetStream(const Model& model, const LinkMap& map, int frames) {
+std::vector<HumanFrame> targetStream(const Model& model, const LinkMap& map, int frames,
+                                     bool inPlace = false) {
   std::mt19937_64 rng(42);
   const int n = model.variableCount();
   Eigen::VectorXd center(n), amplitude(n), frequency(n), phase(n);
@@ -37,6 +41,10 @@ std::vector<HumanFrame> targetStream(const Model& model, const LinkMap& map, int
     return s;
   };
   auto base = [&](double t) {
+    if (inPlace)
+      return Pose{
+          exp(Vector3(0.1 * std::sin(0.7 * t), 0.05 * std::sin(0.5 * t), 0.3 * std::sin(0.4 * t))),
+          Vector3(0, 0, 1)};
     return Pose{exp(Vector3(0.2 * std::sin(0.7 * t), 0.1 * std::sin(0.5 * t), 0.8 * t)),
                 Vector3(0.3 * t, 0, 1)};
   };
@@ -92,6 +100,57 @@ void stepBenchmark(benchmark::State& state, const Robot& robot) {
   state.counters["qp_restarts"] = restarts / ticks;  // extra factorisations per tick
 }
 
+/// The soles of the robots whose balance is benchmarked (as in their configs/).
+struct Sole {
+  const char* frame;
+  double length, width;
+  Vector3 offset;
+};
+std::vector<Sole> solesOf(const std::string& robot) {
+  if (robot == "icub")
+    return {{"l_sole", 0.12, 0.06, Vector3::Zero()}, {"r_sole", 0.12, 0.06, Vector3::Zero()}};
+  if (robot == "humanoid")
+    return {{"l_sole", 0.16, 0.08, Vector3::Zero()}, {"r_sole", 0.16, 0.08, Vector3::Zero()}};
+  if (robot == "atlas")
+    return {{"l_foot", 0.24, 0.12, Vector3(0.0426, 0.0017, -0.07645)},
+            {"r_foot", 0.24, 0.12, Vector3(0.0426, -0.0017, -0.07645)}};
+  return {};
+}
+
+void balanceBenchmark(benchmark::State& state, const Robot& robot) {
+  const Model model = loadUrdf(robot.urdf.string(), robot.base);
+  LinkMap map;
+  for (const std::string& link : robot.mappedLinks) map.add(link, link);
+  const std::vector<HumanFrame> stream = targetStream(model, map, 2000, /*inPlace=*/true);
+  FootContact contact(model);
+  CenterOfMassSupport support(model);
+  for (const Sole& s : solesOf(robot.name)) {
+    contact.addFoot(s.frame, s.length, s.width, s.offset);
+    support.addFoot(s.frame, s.length, s.width, s.offset);
+  }
+  Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact,
+             CenterOfMassSupport>
+      rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), contact, support);
+  rt.initialize(stream.front());
+  std::size_t tick = 0;
+  double relaxed = 0, iterations = 0, ticks = 0;
+  timePerCall(state, [&] {
+    rt.setTargets(stream[tick++ % stream.size()]);
+    rt.step(kDt);
+    benchmark::DoNotOptimize(rt.jointPositions().data());
+  });
+  for (const HumanFrame& frame : stream) {
+    rt.setTargets(frame);
+    relaxed += rt.step(kDt) == Status::ConstraintsInfeasible;
+    iterations += rt.qpSolution().iterations;
+    ticks += 1;
+  }
+  state.counters["nv"] = model.nv();
+  state.counters["rows"] = rt.qpProblem().inequalities();
+  state.counters["qp_iterations"] = iterations / ticks;
+  state.counters["relaxed"] = relaxed / ticks;  // share of ticks with rows relaxed
+}
+
 template <class ErrorMap, class Backend>
 void add(const std::string& name, const Robot& robot) {
   benchmark::RegisterBenchmark(
@@ -108,6 +167,11 @@ const bool registered = [] {
       add<QuaternionError, ActiveSet>("step/" + robot.name + "/quaternion", robot);
       add<LogMap, DampedLeastSquares>("step/" + robot.name + "/dls", robot);
     }
+    if (!solesOf(robot.name).empty())
+      benchmark::RegisterBenchmark(("step/" + robot.name + "/balance").c_str(),
+                                   [robot](benchmark::State& st) { balanceBenchmark(st, robot); })
+          ->UseManualTime()
+          ->Unit(benchmark::kMicrosecond);
   }
   return true;
 }();
