@@ -181,6 +181,8 @@ void writeAtomically(const std::string& path, Write&& write) {
 }
 
 int run(const RunOptions& o) {
+  if (std::isfinite(o.offline.maxJump) && !(o.offline.smooth > 0))
+    throw Error("--max-jump is the smoothing filter's spike rejection: give --smooth too");
   for (const auto& [flag, value] :
        {std::pair{"--robot", o.robot}, {"--map", o.map}, {"--motion", o.motion}, {"--out", o.out}})
     if (value.empty()) throw Error(std::string("missing ") + flag);
@@ -214,7 +216,7 @@ int run(const RunOptions& o) {
         o.offline.contacts ? "on" : "off", o.offline.balance ? "on" : "off",
         summary.supportedFrames ? 100.0 * summary.comInside / summary.supportedFrames : 0.0,
         summary.supportedFrames, 1000 * summary.worstSlip, 1000 * summary.worstPenetration);
-  if (o.offline.smooth > 0 || std::isfinite(o.offline.maxJump))
+  if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);
   std::printf("  wrote %s\n", o.out.c_str());

@@ -9,6 +9,7 @@
 #include "retarget/constraints/joint_position_limits.hpp"
 #include "retarget/constraints/joint_velocity_limits.hpp"
 #include "retarget/constraints/linear_joint_coupling.hpp"
+#include "retarget/constraints/support_polygon.hpp"
 #include "retarget/core/error.hpp"
 #include "retarget/filters/minimum_jerk.hpp"
 #include "retarget/generators/human.hpp"

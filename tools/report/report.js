@@ -339,6 +339,8 @@ function errorPlot() {
   const root = $('errors');
   const colour = (i) => `hsl(${Math.round(360 * i / Math.max(1, linkCount))}, 62%, 42%)`;
   const series = data.robot.links.map((l, i) => ({ values: (k) => data.errors[linkCount * k + i], colour: colour(i) }));
+  let lo = 0, hi = -Infinity;  // the curves' range, once (the pointer is mapped back onto it)
+  for (const v of data.errors) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
   timePlot(root, series, {
     zero: true,
     describe: (k, e, canvas) => {
@@ -346,9 +348,6 @@ function errorPlot() {
       const box = canvas.getBoundingClientRect();
       const frac = (e.clientY - box.top) / box.height;
       let best = 0, bestValue = 0, bestGap = Infinity;
-      let lo = Infinity, hi = -Infinity;
-      for (let i = 0; i < data.errors.length; ++i) { lo = Math.min(lo, data.errors[i]); hi = Math.max(hi, data.errors[i]); }
-      lo = Math.min(lo, 0);
       for (let i = 0; i < linkCount; ++i) {
         const v = data.errors[linkCount * k + i], y = 1 - (v - lo) / ((hi - lo) || 1);
         if (Math.abs(y - frac) < bestGap) { bestGap = Math.abs(y - frac); best = i; bestValue = v; }

@@ -15,13 +15,13 @@
 // The rows are fixed in number (kMaxEdges, unused ones 0·ν ≤ 0), so the QP is sized once.
 
 #include <Eigen/Core>
-#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include "retarget/constraints/constraint.hpp"
+#include "retarget/constraints/support_polygon.hpp"
 #include "retarget/core/error.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
 
@@ -33,24 +33,21 @@ class CenterOfMassSupport {
   static constexpr int kMaxFeet = 4;
   static constexpr int kMaxEdges = 4 * kMaxFeet;  // a hull of 4 rectangles has at most 16 edges
 
-  explicit CenterOfMassSupport(const Model& model) : robot_(model.name()) {
+  explicit CenterOfMassSupport(const Model& model) : frames_(model) {
     jacobian_.setZero(3, model.nv());
-    for (int f = 0; f < model.frameCount(); ++f) frameNames_.push_back(model.frame(f).name);
   }
 
   /// Adds a foot: its sole frame (a URDF link; `offset`: the sole's centre in that frame) and
-  /// its rectangle, length × width in metres.
+  /// its rectangle, length × width in metres. Feet are added at set-up, before the retargeter
+  /// is built from this constraint.
   /// Returns its index for setStance(). Throws on an unknown frame or a bad size.
   int addFoot(const std::string& soleFrame, double length, double width,
               const Vector3& offset = Vector3::Zero()) {
     if (static_cast<int>(feet_.size()) == kMaxFeet)
       throw Error("CenterOfMassSupport: at most " + std::to_string(kMaxFeet) + " feet");
-    const auto it = std::find(frameNames_.begin(), frameNames_.end(), soleFrame);
-    if (it == frameNames_.end())
-      throw Error("CenterOfMassSupport: robot '" + robot_ + "' has no link '" + soleFrame + "'");
-    if (!(length > 0.0) || !(width > 0.0) || !std::isfinite(length) || !std::isfinite(width))
-      throw Error("CenterOfMassSupport: foot '" + soleFrame + "': size must be finite and > 0");
-    feet_.push_back({static_cast<int>(it - frameNames_.begin()), length, width, offset, true});
+    const int frame = frames_.index(soleFrame, "CenterOfMassSupport");
+    feet_.push_back(
+        {Sole::make(frame, soleFrame, length, width, offset, "CenterOfMassSupport"), true});
     return static_cast<int>(feet_.size()) - 1;
   }
 
@@ -86,72 +83,35 @@ class CenterOfMassSupport {
     int n = 0;
     for (const Foot& foot : feet_) {
       if (!foot.stance) continue;
-      const Frame& f = c.model.frame(foot.frame);
-      Pose sole = c.data.oMb[f.body] * f.body_M_frame;
-      sole.p += sole.R * foot.offset;
-      for (const double sx : {-0.5, 0.5})
-        for (const double sy : {-0.5, 0.5}) {
-          const Vector3 q = sole.act(Vector3(sx * foot.length, sy * foot.width, 0.0));
-          corners[static_cast<std::size_t>(n++)] = q.head<2>();
-        }
+      const Pose sole = foot.sole.pose(c.model, c.data);
+      for (int k = 0; k < 4; ++k)
+        corners[static_cast<std::size_t>(n++)] = foot.sole.corner(sole, k).head<2>();
     }
-    hullSize_ = convexHull(corners.data(), n);
+    hullSize_ = convexHull(corners.data(), n, hull_.data());
     if (hullSize_ < 3) return;  // no support (in flight): nothing to keep the CoM over
     const Vector3 com = centerOfMass(c.model, c.data);
     centerOfMassJacobian(c.model, c.data, jacobian_);
     const double inverseDt = 1.0 / c.dt;
     for (int e = 0; e < hullSize_; ++e) {
-      const Eigen::Vector2d& a = hull_[static_cast<std::size_t>(e)];
-      const Eigen::Vector2d& b = hull_[static_cast<std::size_t>((e + 1) % hullSize_)];
-      const Eigen::Vector2d edge = b - a;
-      const double length = edge.norm();
-      if (length <= 1e-12) continue;
-      const Eigen::Vector2d normal(edge.y() / length, -edge.x() / length);  // outward (CCW hull)
-      const double d = normal.dot(a) - margin_;
+      Eigen::Vector2d normal;
+      double d;
+      if (!hullEdge(hull_.data(), hullSize_, e, normal, d)) continue;
       p.A.row(firstRow + e) = normal.x() * jacobian_.row(0) + normal.y() * jacobian_.row(1);
-      p.b[firstRow + e] = (d - normal.dot(com.head<2>())) * inverseDt;
+      p.b[firstRow + e] = (d - margin_ - normal.dot(com.head<2>())) * inverseDt;
     }
   }
 
  private:
   struct Foot {
-    int frame;
-    double length, width;
-    Vector3 offset;  // the sole's centre in the frame
+    Sole sole;
     bool stance;
   };
 
-  /// Andrew's monotone chain into hull_ (counter-clockwise, no collinear points); returns the
-  /// vertex count. Sorts `points` in place; no allocation.
-  int convexHull(Eigen::Vector2d* points, int n) noexcept {
-    std::sort(points, points + n, [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-    });
-    auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-      return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-    };
-    std::array<Eigen::Vector2d, 2 * 4 * kMaxFeet + 1> chain;
-    int k = 0;
-    for (int i = 0; i < n; ++i) {  // lower hull
-      while (k >= 2 && cross(chain[k - 2], chain[k - 1], points[i]) <= 0) --k;
-      chain[static_cast<std::size_t>(k++)] = points[i];
-    }
-    for (int i = n - 2, lower = k + 1; i >= 0; --i) {  // upper hull
-      while (k >= lower && cross(chain[k - 2], chain[k - 1], points[i]) <= 0) --k;
-      chain[static_cast<std::size_t>(k++)] = points[i];
-    }
-    const int size = std::max(0, std::min(k - 1, kMaxEdges));  // the last point repeats the first
-    for (int i = 0; i < size; ++i)
-      hull_[static_cast<std::size_t>(i)] = chain[static_cast<std::size_t>(i)];
-    return n >= 3 ? size : 0;
-  }
-
-  std::string robot_;
-  std::vector<std::string> frameNames_;
+  FrameNames frames_;
   std::vector<Foot> feet_;
   double margin_ = 0.01;
   Eigen::MatrixXd jacobian_;
-  std::array<Eigen::Vector2d, kMaxEdges> hull_{};
+  std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> hull_{};  // convexHull needs n + 1
   int hullSize_ = 0;
 };
 static_assert(RetargetingConstraint<CenterOfMassSupport>);

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <concepts>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "retarget/core/error.hpp"
@@ -47,25 +48,40 @@ concept RetargetingConstraint = requires(C& c, const C& cc, const ConstraintCont
   noexcept;
 };
 
-/// The joint (independent coordinate) names of a model, kept by constraints so that their
-/// set-up functions can take names without holding on to the model.
-class JointNames {
+/// Names of a model's joints or links, kept by constraints so that their set-up functions can
+/// take names without holding on to the model (a retargeter owns a copy of it, and moves).
+class ModelNames {
  public:
-  explicit JointNames(const Model& model) : robot_(model.name()) {
-    for (const Variable& v : model.variables()) names_.push_back(v.name);
-  }
   int size() const { return static_cast<int>(names_.size()); }
-  /// Index of a joint; throws naming the constraint and the joint when there is none.
-  int index(const std::string& joint, const char* constraint) const {
+  /// Index of a name; throws naming the constraint and the name when there is none.
+  int index(const std::string& name, const char* constraint) const {
     for (int i = 0; i < size(); ++i)
-      if (names_[i] == joint) return i;
-    throw Error(std::string(constraint) + ": robot '" + robot_ + "' has no independent joint '" +
-                joint + "'");
+      if (names_[i] == name) return i;
+    throw Error(std::string(constraint) + ": robot '" + robot_ + "' has no " + what_ + " '" + name +
+                "'");
   }
+
+ protected:
+  ModelNames(std::string robot, const char* what) : robot_(std::move(robot)), what_(what) {}
+  std::vector<std::string> names_;
 
  private:
   std::string robot_;
-  std::vector<std::string> names_;
+  const char* what_;
+};
+
+/// The independent coordinates (model.variables()).
+struct JointNames : ModelNames {
+  explicit JointNames(const Model& model) : ModelNames(model.name(), "independent joint") {
+    for (const Variable& v : model.variables()) names_.push_back(v.name);
+  }
+};
+
+/// The links (model.frames()).
+struct FrameNames : ModelNames {
+  explicit FrameNames(const Model& model) : ModelNames(model.name(), "link") {
+    for (const Frame& f : model.frames()) names_.push_back(f.name);
+  }
 };
 
 /// Tightens bound i of the problem to [lower, upper] ∩ its current bounds.

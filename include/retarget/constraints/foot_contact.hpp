@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "retarget/constraints/constraint.hpp"
+#include "retarget/constraints/support_polygon.hpp"
 #include "retarget/core/error.hpp"
 #include "retarget/kinematics/jacobian.hpp"
 #include "retarget/lie/so3.hpp"
@@ -36,28 +37,17 @@ class FootContact {
   static constexpr bool needsRows = true;
   static constexpr int kRowsPerFoot = 12;
 
-  explicit FootContact(const Model& model) : robot_(model.name()) {
-    for (int f = 0; f < model.frameCount(); ++f) frameNames_.push_back(model.frame(f).name);
-    jacobian_.setZero(6, model.nv());
-    point_.setZero(3, model.nv());
-  }
+  explicit FootContact(const Model& model) : frames_(model) { jacobian_.setZero(6, model.nv()); }
 
   /// Adds a foot: its sole frame (a URDF link whose origin is on the sole, z along the leg, or
   /// `offset` from it: the sole's centre in the frame) and the sole's rectangle, length × width
-  /// (m). Feet are added at set-up, before the retargeter
-  /// is built from this constraint. Returns the foot's index. Starts in stance.
+  /// (m). Feet are added at set-up, before the retargeter is built from this constraint.
+  /// Returns the foot's index. Starts in stance.
   int addFoot(const std::string& soleFrame, double length, double width,
               const Vector3& offset = Vector3::Zero()) {
-    const auto it = std::find(frameNames_.begin(), frameNames_.end(), soleFrame);
-    if (it == frameNames_.end())
-      throw Error("FootContact: robot '" + robot_ + "' has no link '" + soleFrame + "'");
-    if (!(length > 0.0) || !(width > 0.0) || !std::isfinite(length) || !std::isfinite(width))
-      throw Error("FootContact: foot '" + soleFrame + "': size must be finite and > 0");
+    const int frame = frames_.index(soleFrame, "FootContact");
     Foot foot;
-    foot.frame = static_cast<int>(it - frameNames_.begin());
-    foot.length = length;
-    foot.width = width;
-    foot.offset = offset;
+    foot.sole = Sole::make(frame, soleFrame, length, width, offset, "FootContact");
     feet_.push_back(foot);
     return static_cast<int>(feet_.size()) - 1;
   }
@@ -71,21 +61,11 @@ class FootContact {
     return true;
   }
   bool stance(int foot) const { return feet_[static_cast<std::size_t>(foot)].stance; }
-  int feet() const { return static_cast<int>(feet_.size()); }
 
   /// Drift-correction gain K (1/s, > 0; capped at 1/dt; default 1/dt).
   void setGain(double gain) {
     if (!(gain > 0.0)) throw Error("FootContact: gain must be > 0");
     gain_ = gain;
-  }
-
-  /// World pose of a foot's sole centre (needs forward kinematics in `data`).
-  Pose solePose(const Model& model, const Data& data, int foot) const {
-    const Foot& ft = feet_[static_cast<std::size_t>(foot)];
-    const Frame& f = model.frame(ft.frame);
-    Pose sole = data.oMb[f.body] * f.body_M_frame;
-    sole.p += sole.R * ft.offset;
-    return sole;
   }
 
   /// Where stance foot `foot` is held (world; z = 0).
@@ -100,26 +80,24 @@ class FootContact {
     for (std::size_t i = 0; i < feet_.size(); ++i) {
       Foot& foot = feet_[i];
       const int row = firstRow + kRowsPerFoot * static_cast<int>(i);
-      const Frame& f = c.model.frame(foot.frame);
-      Pose sole = c.data.oMb[f.body] * f.body_M_frame;
-      sole.p += sole.R * foot.offset;
+      const Pose sole = foot.sole.pose(c.model, c.data);
+      // The sole centre's 6-D Jacobian: the frame's, its linear part moved to the centre
+      // (v + ω × R offset).
+      frameJacobian(c.model, c.data, foot.sole.frame, jacobian_);
+      if (!foot.sole.offset.isZero())
+        jacobian_.topRows<3>().noalias() -=
+            hat(sole.R * foot.sole.offset) * jacobian_.bottomRows<3>();
       if (foot.stance) {
         if (!foot.anchored) {  // flat on the ground, where it is, facing where it faces
           const Vector3 x = sole.R.col(0);
-          const double yaw = std::atan2(x.y(), x.x());
-          foot.anchor.R = axisAngle(Vector3::UnitZ(), yaw);
+          foot.anchor.R = axisAngle(Vector3::UnitZ(), std::atan2(x.y(), x.x()));
           foot.anchor.p = Vector3(sole.p.x(), sole.p.y(), 0.0);
           foot.anchored = true;
         }
-        frameJacobian(c.model, c.data, foot.frame, jacobian_);
-        if (!foot.offset.isZero())  // the sole centre's velocity: v + ω × (R offset)
-          jacobian_.topRows<3>().noalias() -= hat(sole.R * foot.offset) * jacobian_.bottomRows<3>();
         // While a foot that touched down tilted is turned flat, its centre is held as high as
         // keeps its lowest corner on the ground (not in it); flat, that height is 0.
         double lowest = 0.0;
-        for (const double sx : {-0.5, 0.5})
-          for (const double sy : {-0.5, 0.5})
-            lowest = std::min(lowest, (sole.R * Vector3(sx * foot.length, sy * foot.width, 0)).z());
+        for (int k = 0; k < 4; ++k) lowest = std::min(lowest, foot.sole.cornerOffset(sole, k).z());
         Vector3 target = foot.anchor.p;
         target.z() = -lowest;
         Eigen::Matrix<double, 6, 1> y;
@@ -135,34 +113,29 @@ class FootContact {
           p.b[row + 2 * k + 1] = -y[k];
         }
       } else {  // swing: no corner below the ground after the step
-        int r = row;
-        for (const double sx : {-0.5, 0.5})
-          for (const double sy : {-0.5, 0.5}) {
-            const Vector3 corner = sole.act(Vector3(sx * foot.length, sy * foot.width, 0.0));
-            pointJacobian(c.model, c.data, f.body, corner, point_);
-            p.A.row(r) = -point_.row(2);
-            p.b[r] = corner.z() / c.dt;
-            ++r;
-          }
+        for (int k = 0; k < 4; ++k) {
+          // A corner r from the centre rises at v_z + (ω × r)_z = v_z + r_y ω_x − r_x ω_y.
+          const Vector3 r = foot.sole.cornerOffset(sole, k);
+          p.A.row(row + k) =
+              -(jacobian_.row(2) + r.y() * jacobian_.row(3) - r.x() * jacobian_.row(4));
+          p.b[row + k] = (sole.p.z() + r.z()) / c.dt;
+        }
       }
     }
   }
 
  private:
   struct Foot {
-    int frame = 0;
-    double length = 0, width = 0;
-    Vector3 offset = Vector3::Zero();  // the sole's centre in the frame
+    Sole sole;
     bool stance = true, anchored = false;
     Pose anchor;
   };
 
-  std::string robot_;
-  std::vector<std::string> frameNames_;
+  FrameNames frames_;
   std::vector<Foot> feet_;
   double gain_ = std::numeric_limits<double>::infinity();
   double maxSpeed_ = 0.25, maxTurnRate_ = 1.0;  // m/s, rad/s: the correction's caps
-  Eigen::MatrixXd jacobian_, point_;
+  Eigen::MatrixXd jacobian_;                    // the sole centre's, 6 × nv (linear; angular)
 };
 static_assert(RetargetingConstraint<FootContact>);
 

@@ -51,37 +51,9 @@ struct OfflineOptions {
   bool contacts = false;  // FootContact: stance feet neither slide nor sink; swing feet above
   bool balance = false;   // CenterOfMassSupport: CoM over the stance feet
   double smooth = 0.0;    // s: MinimumJerk horizon on the written joints (0: off)
-  double maxJump = std::numeric_limits<double>::infinity();  // rad per frame: spike rejection
+  // rad per frame: the smoothing filter's spike rejection (with smooth > 0 only)
+  double maxJump = std::numeric_limits<double>::infinity();
 };
-
-namespace detail {
-
-/// Whether p lies in the convex hull of `points` (at least 3, any order): p is inside when no
-/// hull edge has it strictly outside, i.e. for every edge direction some point lies further.
-inline bool insideHull(std::vector<Eigen::Vector2d> points, const Eigen::Vector2d& p) {
-  std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-  };
-  std::vector<Eigen::Vector2d> hull(2 * points.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
-    hull[k++] = points[i];
-  }
-  for (std::size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {
-    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
-    hull[k++] = points[i];
-  }
-  if (k < 4) return false;  // fewer than 3 distinct vertices
-  for (std::size_t e = 0; e + 1 < k; ++e)
-    if (cross(hull[e], hull[e + 1], p) < -1e-12) return false;
-  return true;
-}
-
-}  // namespace detail
 
 template <class ErrorMap, class OnFrame>
 RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, const LinkMap& map,
@@ -96,18 +68,18 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   FootContact contact(model);
   CenterOfMassSupport support(model);
   std::array<int, StanceDetector::kMaxFeet> footSegments{-1, -1, -1, -1};
-  std::vector<int> soleFrames;
+  std::vector<Sole> soles;
   for (std::size_t i = 0; i < file.feet.size(); ++i) {
     const MappingFile::Foot& f = file.feet[i];
-    const std::string at = file.source + ":" + std::to_string(f.line) + ": feet." + f.side + ": ";
-    if (model.findFrame(f.frame) < 0)
-      throw Error(at + "robot '" + model.name() + "' has no link '" + f.frame + "'");
+    const std::string at = file.source + ":" + std::to_string(f.line) + ": feet." + f.side;
+    const int frame = model.findFrame(f.frame);
+    if (frame < 0) throw Error(at + ": robot '" + model.name() + "' has no link '" + f.frame + "'");
+    soles.push_back(Sole::make(frame, f.frame, f.length, f.width, f.offset, at));
     footSegments[i] = motion.findSegment(f.human);
     if (footSegments[i] < 0)
-      throw Error(at + "the motion has no segment '" + f.human + "' (set 'human')");
+      throw Error(at + ": the motion has no segment '" + f.human + "' (set 'human')");
     if (offline.contacts) contact.addFoot(f.frame, f.length, f.width, f.offset);
     if (offline.balance) support.addFoot(f.frame, f.length, f.width, f.offset);
-    soleFrames.push_back(model.findFrame(f.frame));
   }
   Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact,
              CenterOfMassSupport>
@@ -130,23 +102,14 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
 
   const int feet = static_cast<int>(file.feet.size());
   Data data(model);
-  // A sole's centre and corners, at the posture in `data`.
-  auto solePose = [&](int i) -> Pose {
-    const Frame& fr = model.frame(soleFrames[std::size_t(i)]);
-    Pose sole = data.oMb[fr.body] * fr.body_M_frame;
-    sole.p += sole.R * file.feet[std::size_t(i)].offset;
-    return sole;
-  };
-  auto corner = [&](int i, const Pose& sole, int c) -> Vector3 {
-    const MappingFile::Foot& f = file.feet[std::size_t(i)];
-    return sole.act(Vector3((c & 1 ? 0.5 : -0.5) * f.length, (c & 2 ? 0.5 : -0.5) * f.width, 0.0));
-  };
   // The ground is z = 0 of the output world, with the lowest sole on it at the first frame.
   if (feet > 0 && model.floatingBase()) {
     forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
     double lowest = std::numeric_limits<double>::infinity();
     for (int i = 0; i < feet; ++i)
-      for (int c = 0; c < 4; ++c) lowest = std::min(lowest, corner(i, solePose(i), c).z());
+      for (int c = 0; c < 4; ++c)
+        lowest = std::min(
+            lowest, soles[std::size_t(i)].corner(soles[std::size_t(i)].pose(model, data), c).z());
     Pose base = rt.basePose();
     base.p.z() -= lowest;
     rt.setConfiguration(base, rt.jointPositions());
@@ -162,8 +125,8 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     return left ? (c[0] || c[1]) : (c[2] || c[3]);
   };
 
-  MinimumJerk smoother(model, offline.smooth > 0 ? offline.smooth : 1.0, offline.maxJump);
-  const bool smoothing = offline.smooth > 0 || std::isfinite(offline.maxJump);
+  const bool smoothing = offline.smooth > 0;
+  MinimumJerk smoother(model, smoothing ? offline.smooth : 1.0, offline.maxJump);
   Eigen::VectorXd written;
 
   RetargetingSummary sum;
@@ -230,11 +193,14 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     if (feet > 0) {  // the measurements, from the written posture
       forwardKinematics(model, data, rt.basePose(), s);
       const Vector3 com = centerOfMass(model, data);
-      std::vector<Eigen::Vector2d> corners;
+      std::array<Eigen::Vector2d, 4 * StanceDetector::kMaxFeet> corners;
+      std::array<Eigen::Vector2d, 4 * StanceDetector::kMaxFeet + 1> hull;
+      int n = 0;
       for (int i = 0; i < feet; ++i) {
-        const Pose sole = solePose(i);
+        const Sole& foot = soles[std::size_t(i)];
+        const Pose sole = foot.pose(model, data);
         for (int c = 0; c < 4; ++c)
-          sum.worstPenetration = std::max(sum.worstPenetration, -corner(i, sole, c).z());
+          sum.worstPenetration = std::max(sum.worstPenetration, -foot.corner(sole, c).z());
         const bool stance = k > 0 ? stanceAt(k, i) : true;
         if (stance) {
           if (!wasStance[std::size_t(i)]) touchdown[std::size_t(i)] = sole.p;
@@ -242,15 +208,16 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
               std::max(sum.worstSlip, std::hypot(sole.p.x() - touchdown[std::size_t(i)].x(),
                                                  sole.p.y() - touchdown[std::size_t(i)].y()));
           for (int c = 0; c < 4; ++c) {
-            const Vector3 q = corner(i, sole, c);
-            corners.emplace_back(q.x(), q.y());
+            const Vector3 q = foot.corner(sole, c);
+            corners[std::size_t(n++)] = Eigen::Vector2d(q.x(), q.y());
           }
         }
         wasStance[std::size_t(i)] = stance;
       }
-      if (!corners.empty()) {
+      if (n > 0) {
         ++sum.supportedFrames;
-        sum.comInside += detail::insideHull(corners, Eigen::Vector2d(com.x(), com.y()));
+        const int size = convexHull(corners.data(), n, hull.data());
+        sum.comInside += insideHull(hull.data(), size, Eigen::Vector2d(com.x(), com.y()));
       }
     }
     if constexpr (std::is_invocable_v<OnFrame&, const HumanFrame&, const Pose&,

@@ -62,9 +62,6 @@ class StanceDetector {
   }
 
   bool stance(int foot) const { return stance_[static_cast<std::size_t>(foot)]; }
-  void setStance(int foot, bool stance) noexcept {
-    stance_[static_cast<std::size_t>(foot)] = stance;
-  }
 
  private:
   std::array<int, kMaxFeet> segments_;

@@ -1,0 +1,92 @@
+#pragma once
+// Soles and the support polygon they make: what FootContact, CenterOfMassSupport and the
+// offline loop's measurements share. A sole is a rectangle (length along its frame's x, width
+// along y) centred `offset` from a URDF link's frame; the support polygon is the convex hull of
+// the stance soles' corners in the ground plane (world x–y).
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "retarget/core/error.hpp"
+#include "retarget/model/data.hpp"
+
+namespace retarget {
+
+struct Sole {
+  int frame = 0;
+  double length = 0, width = 0;
+  Vector3 offset = Vector3::Zero();  // the sole's centre in the frame
+
+  /// A sole on frame `frame` (named `frameName` in messages); throws naming `owner` on a bad
+  /// size or offset.
+  static Sole make(int frame, const std::string& frameName, double length, double width,
+                   const Vector3& offset, const std::string& owner) {
+    if (!(length > 0.0) || !(width > 0.0) || !std::isfinite(length) || !std::isfinite(width))
+      throw Error(owner + ": foot '" + frameName + "': size must be finite and > 0");
+    if (!offset.allFinite()) throw Error(owner + ": foot '" + frameName + "': offset not finite");
+    return {frame, length, width, offset};
+  }
+
+  /// World pose of the sole's centre (needs forward kinematics in `data`).
+  Pose pose(const Model& model, const Data& data) const {
+    const Frame& f = model.frame(frame);
+    Pose sole = data.oMb[f.body] * f.body_M_frame;
+    sole.p += sole.R * offset;
+    return sole;
+  }
+
+  /// Corner c ∈ {0, 1, 2, 3} of the sole at `pose`, as a vector from the centre (world axes).
+  Vector3 cornerOffset(const Pose& pose, int c) const {
+    return pose.R * Vector3((c & 1 ? 0.5 : -0.5) * length, (c & 2 ? 0.5 : -0.5) * width, 0.0);
+  }
+  Vector3 corner(const Pose& pose, int c) const { return pose.p + cornerOffset(pose, c); }
+};
+
+/// Convex hull of points[0, n) by Andrew's monotone chain: the vertices counter-clockwise, no
+/// collinear ones, into hull (room for n + 1); returns their count (0 for fewer than 3 points).
+/// Sorts `points` in place; allocates nothing.
+inline int convexHull(Eigen::Vector2d* points, int n, Eigen::Vector2d* hull) noexcept {
+  if (n < 3) return 0;
+  std::sort(points, points + n, [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  int k = 0;
+  for (int i = 0; i < n; ++i) {  // lower hull
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (int i = n - 2, lower = k + 1; i >= 0; --i) {  // upper hull
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  return k - 1;  // the last point repeats the first
+}
+
+/// Outward unit normal n and offset d of hull edge e (n·p ≤ d inside); false for an edge too
+/// short to have a direction.
+inline bool hullEdge(const Eigen::Vector2d* hull, int size, int e, Eigen::Vector2d& n,
+                     double& d) noexcept {
+  const Eigen::Vector2d edge = hull[(e + 1) % size] - hull[e];
+  const double length = edge.norm();
+  if (length <= 1e-12) return false;
+  n = Eigen::Vector2d(edge.y() / length, -edge.x() / length);
+  d = n.dot(hull[e]);
+  return true;
+}
+
+/// Whether p lies inside (or on) the hull of convexHull(); false for fewer than 3 vertices.
+inline bool insideHull(const Eigen::Vector2d* hull, int size, const Eigen::Vector2d& p) noexcept {
+  if (size < 3) return false;
+  Eigen::Vector2d n;
+  double d;
+  for (int e = 0; e < size; ++e)
+    if (hullEdge(hull, size, e, n, d) && n.dot(p) > d + 1e-12) return false;
+  return true;
+}
+
+}  // namespace retarget
