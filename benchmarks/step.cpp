@@ -147,6 +147,7 @@ void balanceBenchmark(benchmark::State& state, const Robot& robot) {
   }
   state.counters["nv"] = model.nv();
   state.counters["rows"] = rt.qpProblem().inequalities();
+  state.counters["equalities"] = rt.qpProblem().equalities();
   state.counters["qp_iterations"] = iterations / ticks;
   state.counters["relaxed"] = relaxed / ticks;  // share of ticks with rows relaxed
 }

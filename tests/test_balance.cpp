@@ -21,6 +21,7 @@
 #include "retarget/io/retarget_motion.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
 #include "retarget/model/urdf.hpp"
+#include "retarget/retargeting/contact_schedule.hpp"
 #include "retarget/retargeting/retargeter.hpp"
 #include "retarget/retargeting/stance_detector.hpp"
 #include "robot_motion.hpp"
@@ -317,6 +318,159 @@ TEST_CASE("Foot contact: a swing foot does not sink; touchdown flattens it", "[b
   CHECK(counter.count() == 0);
 }
 
+// Guards the relaxation of equality rows: a foot put down in the air while the legs cannot
+// move (their limits pinned to the posture) asks for a correction no step can give; the rows
+// are then held at zero velocity, so the other stance foot stays exactly where it is while the
+// upper body follows its targets — dropping the rows instead (as before) let the base, and the
+// stance foot with it, follow the targets.
+TEST_CASE("Foot contact: an impossible correction holds the feet still", "[balance]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));
+  Wander wander(model, map);
+  rt.initialize(wander.still);
+  rt.setTargets(wander.still);
+  rt.step(0.01);
+  FootContact& contact = rt.constraint<FootContact>();
+  contact.setStance(0, false);
+  for (int k = 0; k < 100; ++k) {
+    rt.setTargets(wander.next(0.8));
+    REQUIRE(rt.step(0.01) == Status::Ok);
+  }
+  Data data(model);
+  const int left = model.frameIndex("l_sole"), right = model.frameIndex("r_sole");
+  forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+  REQUIRE(updateFramePlacement(model, data, left).p.z() > 0.01);  // up in the air
+  for (int v = 0; v < model.variableCount(); ++v) {
+    const std::string& name = model.variable(v).name;
+    if (name.find("hip") != std::string::npos || name.find("knee") != std::string::npos ||
+        name.find("ankle") != std::string::npos)
+      rt.constraint<JointPositionLimits>().setLimits(name, rt.jointPositions()[v],
+                                                     rt.jointPositions()[v]);
+  }
+  contact.setStance(0, true);  // touchdown in the air, legs frozen: no step can put it down
+  const Vector3 rightStart = updateFramePlacement(model, data, right).p;
+  double slip = 0, moved = 0;
+  const Eigen::VectorXd start = rt.jointPositions();
+  for (int k = 0; k < 50; ++k) {
+    rt.setTargets(wander.next(0.8));
+    CHECK(rt.step(0.01) == Status::ConstraintsInfeasible);
+    CHECK((rt.relaxedConstraints() & (1u << 2)) != 0);  // FootContact, the third constraint
+    forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+    slip = std::max(slip, (updateFramePlacement(model, data, right).p - rightStart).norm());
+    moved = std::max(moved, (rt.jointPositions() - start).lpNorm<Eigen::Infinity>());
+  }
+  std::printf("frozen legs, foot put down in the air: stance foot moved %.2e m, joints %.3f rad\n",
+              slip, moved);
+  CHECK(slip < 1e-9);
+  CHECK(moved > 0.01);  // the arms still follow their targets
+}
+
+// Guards the safe answer to an iteration limit: an unfinished iterate is not integrated (a free
+// variable such as the base's could be anywhere); the posture is held and ν is 0.
+TEST_CASE("Retargeter: an iteration limit holds the posture", "[balance]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  DefaultRetargeter rt(model, map);
+  Wander wander(model, map);
+  rt.initialize(wander.still);
+  rt.backend().options.maxIterations = 1;
+  rt.backend().options.warmStart = false;
+  int limited = 0;
+  for (int k = 0; k < 50; ++k) {
+    rt.setTargets(wander.next(2.5));  // far beyond the limits: many bounds to add
+    const Eigen::VectorXd before = rt.jointPositions();
+    const Pose base = rt.basePose();
+    const Status status = rt.step(0.01);
+    if (status != Status::IterationLimit) continue;
+    ++limited;
+    CHECK(rt.jointPositions() == before);
+    CHECK(rt.basePose().p == base.p);
+    CHECK(rt.velocity().isZero(0.0));
+  }
+  std::printf("iteration limit of 1: %d of 50 steps held\n", limited);
+  CHECK(limited > 0);
+}
+
+// ------------------------------------------------------------------ the contact schedule
+// What it guards: a lift-off waits until the CoM is over the remaining foot (and is counted);
+// the foot waiting no longer counts for the support, so the CoM can move; the last foot on the
+// ground waits for another (no robot flight); a hold ends after maxHold (counted as forced);
+// the preview moves the support before the lift-off; a person in the air leaves the support on
+// the foot the CoM is most over.
+
+namespace {
+
+/// Two 0.2 × 0.1 soles side by side, centres at y = ±0.1.
+std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> sideBySide() {
+  std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> soles{};
+  for (int f = 0; f < 2; ++f)
+    for (int c = 0; c < 4; ++c)
+      soles[std::size_t(f)][std::size_t(c)] =
+          Eigen::Vector2d(c & 1 ? 0.1 : -0.1, (f == 0 ? 0.1 : -0.1) + (c & 2 ? 0.05 : -0.05));
+  return soles;
+}
+
+}  // namespace
+
+TEST_CASE("Contact schedule: lift-offs wait for the weight", "[balance]") {
+  const auto soles = sideBySide();
+  const Eigen::Vector2d middle(0, 0), overRight(0, -0.1), overLeft(0, 0.1);
+  const bool both[] = {true, true}, rightOnly[] = {false, true}, none[] = {false, false};
+  SECTION("a lift-off waits until the CoM is over the other foot") {
+    ContactSchedule schedule(2);
+    schedule.update(both, nullptr, middle, soles.data(), 0.01);
+    CHECK((schedule.contact(0) && schedule.contact(1) && schedule.support(0)));
+    schedule.update(rightOnly, nullptr, middle, soles.data(), 0.01);
+    CHECK(schedule.contact(0));   // held on the ground ...
+    CHECK(!schedule.support(0));  // ... but no longer counted: the CoM goes to the right foot
+    CHECK(schedule.support(1));
+    CHECK(schedule.held() == 1);
+    schedule.update(rightOnly, nullptr, overRight, soles.data(), 0.01);
+    CHECK(!schedule.contact(0));  // the weight is over: it lifts
+    CHECK(schedule.delayedLiftOffs() == 1);
+    CHECK(schedule.forcedLiftOffs() == 0);
+    CHECK(schedule.longestHold() == Approx(0.01));
+  }
+  SECTION("the last foot waits for another; a hold ends after maxHold") {
+    ContactScheduleOptions options;
+    options.maxHold = 0.05;
+    ContactSchedule schedule(2, options);
+    schedule.update(rightOnly, nullptr, overRight, soles.data(), 0.01);
+    REQUIRE(!schedule.contact(0));
+    for (int k = 0; k < 4; ++k) {
+      schedule.update(none, nullptr, overRight, soles.data(), 0.01);  // the person jumps
+      CHECK(schedule.contact(1));
+      CHECK(schedule.support(1));
+    }
+    for (int k = 0; k < 3; ++k) schedule.update(none, nullptr, overRight, soles.data(), 0.01);
+    CHECK(!schedule.contact(1));
+    CHECK(schedule.forcedLiftOffs() == 1);
+  }
+  SECTION("the preview moves the support before the lift-off") {
+    ContactSchedule schedule(2);
+    const bool leftSoon[] = {true, false};
+    schedule.update(both, leftSoon, middle, soles.data(), 0.01);
+    CHECK((schedule.contact(0) && schedule.contact(1)));
+    CHECK(!schedule.support(0));
+    CHECK(schedule.support(1));
+    const bool bothSoon[] = {true, true};  // both due: the preview is ignored
+    schedule.update(both, bothSoon, middle, soles.data(), 0.01);
+    CHECK((schedule.support(0) && schedule.support(1)));
+  }
+  SECTION("a person in the air: the support is the foot the CoM is most over") {
+    ContactSchedule schedule(2);
+    schedule.update(none, nullptr, Eigen::Vector2d(0, 0.03), soles.data(), 0.01);
+    CHECK((schedule.contact(0) && schedule.contact(1)));
+    CHECK(schedule.support(0));
+    CHECK(!schedule.support(1));
+    schedule.update(none, nullptr, overLeft, soles.data(), 0.01);
+    CHECK(!schedule.contact(1));  // the weight is on the left: the right lifts
+    CHECK(schedule.contact(0));   // the left waits for a touchdown
+  }
+  CHECK_THROWS_WITH(ContactSchedule(5), Catch::Contains("feet"));
+}
+
 // ------------------------------------------------------------------ offline: files to feet
 // What it guards: the mapping file's `feet` entry parses (and its faults name file and line);
 // the stance detector's hysteresis; the offline loop with --contacts --balance on the shipped
@@ -348,7 +502,9 @@ TEST_CASE("Mapping files: feet", "[balance]") {
 }
 
 TEST_CASE("Stance detector: height and speed with hysteresis", "[balance]") {
-  StanceDetector detector({0, 1, -1, -1}, 2);
+  StanceOptions frameToFrame;
+  frameToFrame.speedWindow = 0.0;  // the speed between consecutive frames
+  StanceDetector detector({0, 1, -1, -1}, 2, frameToFrame);
   HumanFrame frame(2);
   auto at = [&](double zLeft, double zRight) {
     frame.positions[0] = Vector3(0, 0.1, zLeft);
@@ -363,6 +519,34 @@ TEST_CASE("Stance detector: height and speed with hysteresis", "[balance]") {
   CHECK(at(0.10, 0.08) == std::make_pair(true, true));    // low and still: stance
   CHECK(at(0.10, 0.08) == std::make_pair(true, true));    // 2 cm up and still: stays
   CHECK(at(0.125, 0.08) == std::make_pair(false, true));  // 4.5 cm, but 2.5 m/s: lift-off
+}
+
+// Guards the speed window: CMU takes repeat frames, so that a foot moving slowly (0.5 m/s, in
+// stance by the thresholds) shows 0 and 1 m/s between alternate frames; frame to frame, it left
+// stance (1 > speedOff 0.7); over the 50 ms window it stays. A foot really moving at 1 m/s still
+// leaves stance.
+TEST_CASE("Stance detector: the speed is taken over a window", "[balance]") {
+  auto stanceAfter = [](double speed, bool repeatFrames, double window) {
+    StanceOptions options;
+    options.speedWindow = window;
+    StanceDetector detector({0, 1, -1, -1}, 2, options);
+    HumanFrame frame(2);
+    const double dt = 1.0 / 120;
+    bool alwaysStance = true;
+    double x = 0;
+    for (int k = 0; k < 120; ++k) {
+      if (!repeatFrames || k % 2 == 1) x = speed * dt * k;  // a repeat keeps the last position
+      frame.positions[0] = Vector3(x, 0.1, 0.08);
+      frame.positions[1] = Vector3(0, -0.1, 0.08);
+      detector.update(frame, dt);
+      alwaysStance = alwaysStance && detector.stance(0);
+    }
+    return alwaysStance;
+  };
+  CHECK(stanceAfter(0.5, true, 0.05));
+  CHECK(!stanceAfter(0.5, true, 0.0));  // frame to frame: the repeats read as 1 m/s
+  CHECK(stanceAfter(0.5, false, 0.05));
+  CHECK(!stanceAfter(1.0, false, 0.05));
 }
 
 TEST_CASE("Offline loop: contacts and balance on the shipped humanoid", "[balance]") {

@@ -216,6 +216,11 @@ int run(const RunOptions& o) {
         o.offline.contacts ? "on" : "off", o.offline.balance ? "on" : "off",
         summary.supportedFrames ? 100.0 * summary.comInside / summary.supportedFrames : 0.0,
         summary.supportedFrames, 1000 * summary.worstSlip, 1000 * summary.worstPenetration);
+  if (o.offline.balance && summary.feet)
+    std::printf(
+        "  weight shifts: %ld lift-offs waited for the CoM to be over the other foot (longest "
+        "%.2f s), %ld lifted before it was\n",
+        summary.delayedLiftOffs, summary.longestHold, summary.forcedLiftOffs);
   if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);

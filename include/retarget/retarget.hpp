@@ -32,6 +32,7 @@
 #include "retarget/qp/damped_least_squares.hpp"
 #include "retarget/qp/problem.hpp"
 #include "retarget/retargeting/calibration.hpp"
+#include "retarget/retargeting/contact_schedule.hpp"
 #include "retarget/retargeting/gain_schedule.hpp"
 #include "retarget/retargeting/human_frame.hpp"
 #include "retarget/retargeting/link_map.hpp"

@@ -12,11 +12,24 @@
 // CoM over and the rows are inactive (a robot in flight); a polygon too small for the margin
 // makes the rows infeasible, which the retargeter then relaxes (lowest priority last).
 //
+// A CoM already outside the polygon (the support just shrank: a foot lifted, or the host named
+// a smaller support to move the weight to) is brought back in at the return speed v
+// (setReturnSpeed): the row's right side is max((d − margin − n·c)/dt, −v), so the CoM is asked
+// to approach the polygon by v·dt per step instead of reaching it in one step, which the joint
+// velocity limits rarely allow. The default v = ∞ is the one-step form.
+//
+// While the CoM moves over to a smaller support, the feet still on the ground bound it too
+// (setContact: a foot on the ground that is not counted for the support, such as one about to
+// lift): the hull of stance and contact feet gives a second set of rows, so that the CoM moves
+// within the feet it stands on and not around them.
+//
 // The rows are fixed in number (kMaxEdges, unused ones 0·ν ≤ 0), so the QP is sized once.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -32,6 +45,7 @@ class CenterOfMassSupport {
   static constexpr bool needsRows = true;
   static constexpr int kMaxFeet = 4;
   static constexpr int kMaxEdges = 4 * kMaxFeet;  // a hull of 4 rectangles has at most 16 edges
+  static constexpr int kRows = 2 * kMaxEdges;     // the support's edges, then the contact hull's
 
   explicit CenterOfMassSupport(const Model& model) : frames_(model) {
     jacobian_.setZero(3, model.nv());
@@ -59,6 +73,14 @@ class CenterOfMassSupport {
   }
   bool stance(int foot) const { return feet_[static_cast<std::size_t>(foot)].stance; }
 
+  /// Whether a foot is on the ground without being counted for the support (the CoM stays
+  /// within the hull of stance and contact feet); false by default.
+  bool setContact(int foot, bool contact) noexcept {
+    if (foot < 0 || foot >= static_cast<int>(feet_.size())) return false;
+    feet_[static_cast<std::size_t>(foot)].contact = contact;
+    return true;
+  }
+
   /// Distance (m) the CoM projection keeps from the polygon's edges (≥ 0).
   void setMargin(double margin) {
     if (!(margin >= 0.0) || !std::isfinite(margin))
@@ -67,7 +89,14 @@ class CenterOfMassSupport {
   }
   double margin() const { return margin_; }
 
-  int rows() const { return feet_.empty() ? 0 : kMaxEdges; }  // fixed once the feet are added
+  /// Speed (m/s, > 0; ∞ by default) at which a CoM outside the polygon is brought back in.
+  void setReturnSpeed(double speed) {
+    if (!(speed > 0.0)) throw Error("CenterOfMassSupport: return speed must be > 0");
+    returnSpeed_ = speed;
+  }
+  double returnSpeed() const { return returnSpeed_; }
+
+  int rows() const { return feet_.empty() ? 0 : kRows; }  // fixed once the feet are added
 
   /// The hull of the last apply(): vertices counter-clockwise (x, y), count.
   int hullSize() const { return hullSize_; }
@@ -76,40 +105,61 @@ class CenterOfMassSupport {
   void apply(const ConstraintContext& c, QpProblem& p, int firstRow) noexcept {
     hullSize_ = 0;
     if (feet_.empty()) return;
-    p.A.middleRows(firstRow, kMaxEdges).setZero();
-    p.b.segment(firstRow, kMaxEdges).setZero();
-    // Corners of the stance soles, in the ground plane.
+    p.A.middleRows(firstRow, kRows).setZero();
+    p.b.segment(firstRow, kRows).setZero();
+    // Corners of the stance soles in the ground plane, then those of the contact-only soles.
     std::array<Eigen::Vector2d, 4 * kMaxFeet> corners;
-    int n = 0;
-    for (const Foot& foot : feet_) {
-      if (!foot.stance) continue;
-      const Pose sole = foot.sole.pose(c.model, c.data);
-      for (int k = 0; k < 4; ++k)
-        corners[static_cast<std::size_t>(n++)] = foot.sole.corner(sole, k).head<2>();
-    }
+    int n = 0, contactOnly = 0;
+    for (const Foot& foot : feet_)
+      if (foot.stance) addCorners(c, foot, corners, n);
     hullSize_ = convexHull(corners.data(), n, hull_.data());
     if (hullSize_ < 3) return;  // no support (in flight): nothing to keep the CoM over
     const Vector3 com = centerOfMass(c.model, c.data);
     centerOfMassJacobian(c.model, c.data, jacobian_);
-    const double inverseDt = 1.0 / c.dt;
-    for (int e = 0; e < hullSize_; ++e) {
-      Eigen::Vector2d normal;
-      double d;
-      if (!hullEdge(hull_.data(), hullSize_, e, normal, d)) continue;
-      p.A.row(firstRow + e) = normal.x() * jacobian_.row(0) + normal.y() * jacobian_.row(1);
-      p.b[firstRow + e] = (d - margin_ - normal.dot(com.head<2>())) * inverseDt;
-    }
+    writeRows(c, p, firstRow, hull_.data(), hullSize_, com);
+    n = 0;
+    for (const Foot& foot : feet_)
+      if (foot.stance || foot.contact) {
+        addCorners(c, foot, corners, n);
+        contactOnly += !foot.stance;
+      }
+    if (contactOnly == 0) return;  // the same hull
+    std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> outer;
+    const int size = convexHull(corners.data(), n, outer.data());
+    writeRows(c, p, firstRow + kMaxEdges, outer.data(), size, com);
   }
 
  private:
   struct Foot {
     Sole sole;
-    bool stance;
+    bool stance, contact = false;
   };
+
+  void addCorners(const ConstraintContext& c, const Foot& foot,
+                  std::array<Eigen::Vector2d, 4 * kMaxFeet>& corners, int& n) const noexcept {
+    const Pose sole = foot.sole.pose(c.model, c.data);
+    for (int k = 0; k < 4; ++k)
+      corners[static_cast<std::size_t>(n++)] = foot.sole.corner(sole, k).head<2>();
+  }
+
+  /// One row per hull edge: n·J_com,xy ν ≤ max((d − margin − n·c)/dt, −v).
+  void writeRows(const ConstraintContext& c, QpProblem& p, int firstRow,
+                 const Eigen::Vector2d* hull, int size, const Vector3& com) const noexcept {
+    const double inverseDt = 1.0 / c.dt;
+    for (int e = 0; e < size; ++e) {
+      Eigen::Vector2d normal;
+      double d;
+      if (!hullEdge(hull, size, e, normal, d)) continue;
+      p.A.row(firstRow + e) = normal.x() * jacobian_.row(0) + normal.y() * jacobian_.row(1);
+      p.b[firstRow + e] =
+          std::max((d - margin_ - normal.dot(com.head<2>())) * inverseDt, -returnSpeed_);
+    }
+  }
 
   FrameNames frames_;
   std::vector<Foot> feet_;
   double margin_ = 0.01;
+  double returnSpeed_ = std::numeric_limits<double>::infinity();
   Eigen::MatrixXd jacobian_;
   std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> hull_{};  // convexHull needs n + 1
   int hullSize_ = 0;

@@ -11,6 +11,13 @@
 //     it);
 //   - `void apply(const ConstraintContext&, QpProblem&, int firstRow) noexcept`: tighten
 //     lower/upper and fill rows [firstRow, firstRow + rows()) of A and b; no allocation;
+//   - optionally equality rows C ν = d as well: `int equalityRows() const` (fixed once
+//     constructed) and `void apply(const ConstraintContext&, QpProblem&, int firstRow,
+//     int firstEqualityRow) noexcept` instead of the three-argument form, filling rows
+//     [firstEqualityRow, firstEqualityRow + equalityRows()) of C and d too; an unused equality
+//     row is left 0·ν = 0 (the solver skips it). An equality the active set holds from the
+//     start costs less than the pair of inequalities ν ≤ y, −ν ≤ −y it replaces, which the
+//     dual iterations rediscover every tick and which is degenerate (both sides active);
 //   - optionally `void project(Eigen::VectorXd& s) const noexcept`, called on the joint
 //     coordinates after integration (position limits use it to remove the last ulp of
 //     round-off, so that outputs never leave the limits).
@@ -39,14 +46,35 @@ struct ConstraintContext {
   double dt;                 // > 0, finite
 };
 
+/// A constraint that writes equality rows too (see above).
+template <class C>
+concept WritesEqualityRows = requires(C& c, const C& cc, const ConstraintContext& context,
+                                      QpProblem& problem, int row) {
+  { cc.equalityRows() } -> std::convertible_to<int>;
+  { c.apply(context, problem, row, row) }
+  noexcept;
+};
+
 template <class C>
 concept RetargetingConstraint = requires(C& c, const C& cc, const ConstraintContext& context,
                                          QpProblem& problem, int row) {
   { C::needsRows } -> std::convertible_to<bool>;
   { cc.rows() } -> std::convertible_to<int>;
-  { c.apply(context, problem, row) }
-  noexcept;
-};
+}
+&&(WritesEqualityRows<C> ||
+   requires(C & c, const ConstraintContext& context, QpProblem& problem, int row) {
+     { c.apply(context, problem, row) }
+     noexcept;
+   });
+
+/// Equality rows of a constraint (0 for one that writes inequalities only).
+template <class C>
+int equalityRowsOf(const C& c) noexcept {
+  if constexpr (WritesEqualityRows<C>)
+    return c.equalityRows();
+  else
+    return 0;
+}
 
 /// Names of a model's joints or links, kept by constraints so that their set-up functions can
 /// take names without holding on to the model (a retargeter owns a copy of it, and moves).

@@ -5,15 +5,17 @@
 // A stance foot is anchored where it touched down: its sole origin at (x₀, y₀, 0) and its
 // orientation flat with the touchdown yaw. Its sole's 6-D velocity J_sole ν is then held to the
 // drift correction y = K (anchor − current) — position error for the linear part, the
-// rotation vector log(R_anchor R_soleᵀ) for the angular part — as hard rows J ν ≤ y and
-// −J ν ≤ −y (an equality the active set takes one side of). The gain is deadbeat by default
-// (K = 1/dt: the linearisation's drift of each step is undone by the next), and the correction
-// speed is capped (0.25 m/s, 1 rad/s), so that a foot that touched down tilted or above the
-// ground is put flat on it at a pace the joint velocity limits allow — a correction in one step
+// rotation vector log(R_anchor R_soleᵀ) for the angular part — as six equality rows J ν = y
+// (as pairs of inequalities they were degenerate, and the active set rediscovered them every
+// tick: on Atlas walking at 480 Hz a pair cycled to the iteration limit). The gain is deadbeat by
+// default (K = 1/dt: the linearisation's drift of each step is undone by the next), and the
+// correction speed is capped (0.25 m/s, 1 rad/s), so that a foot that touched down tilted or above
+// the ground is put flat on it at a pace the joint velocity limits allow — a correction in one step
 // could make the rows infeasible, and then relaxed.
 // A swing foot's sole corners keep z + J_z ν dt ≥ 0: it may land, not sink.
 //
-// Rows: 12 per foot (a swing foot uses 4, the rest 0·ν ≤ 0), fixed at construction.
+// Rows, fixed at construction: per foot 6 equality rows (stance; 0·ν = 0 in swing) and 4
+// inequality rows (swing; 0·ν ≤ 0 in stance).
 // setStance() is noexcept, per tick; a foot that becomes a stance foot is anchored on the
 // next step.
 
@@ -35,7 +37,8 @@ namespace retarget {
 class FootContact {
  public:
   static constexpr bool needsRows = true;
-  static constexpr int kRowsPerFoot = 12;
+  static constexpr int kRowsPerFoot = 4;          // inequalities: the swing sole's corners
+  static constexpr int kEqualityRowsPerFoot = 6;  // the stance sole's 6-D velocity
 
   explicit FootContact(const Model& model) : frames_(model) { jacobian_.setZero(6, model.nv()); }
 
@@ -72,14 +75,19 @@ class FootContact {
   const Pose& anchor(int foot) const { return feet_[static_cast<std::size_t>(foot)].anchor; }
 
   int rows() const { return kRowsPerFoot * static_cast<int>(feet_.size()); }
+  int equalityRows() const { return kEqualityRowsPerFoot * static_cast<int>(feet_.size()); }
 
-  void apply(const ConstraintContext& c, QpProblem& p, int firstRow) noexcept {
+  void apply(const ConstraintContext& c, QpProblem& p, int firstRow,
+             int firstEqualityRow) noexcept {
     p.A.middleRows(firstRow, rows()).setZero();
     p.b.segment(firstRow, rows()).setZero();
+    p.C.middleRows(firstEqualityRow, equalityRows()).setZero();
+    p.d.segment(firstEqualityRow, equalityRows()).setZero();
     const double K = std::min(gain_, 1.0 / c.dt);
     for (std::size_t i = 0; i < feet_.size(); ++i) {
       Foot& foot = feet_[i];
       const int row = firstRow + kRowsPerFoot * static_cast<int>(i);
+      const int equality = firstEqualityRow + kEqualityRowsPerFoot * static_cast<int>(i);
       const Pose sole = foot.sole.pose(c.model, c.data);
       // The sole centre's 6-D Jacobian: the frame's, its linear part moved to the centre
       // (v + ω × R offset).
@@ -106,12 +114,8 @@ class FootContact {
         const double speed = y.head<3>().norm(), turn = y.tail<3>().norm();
         if (speed > maxSpeed_) y.head<3>() *= maxSpeed_ / speed;
         if (turn > maxTurnRate_) y.tail<3>() *= maxTurnRate_ / turn;
-        for (int k = 0; k < 6; ++k) {
-          p.A.row(row + 2 * k) = jacobian_.row(k);
-          p.b[row + 2 * k] = y[k];
-          p.A.row(row + 2 * k + 1) = -jacobian_.row(k);
-          p.b[row + 2 * k + 1] = -y[k];
-        }
+        p.C.middleRows<6>(equality) = jacobian_;
+        p.d.segment<6>(equality) = y;
       } else {  // swing: no corner below the ground after the step
         for (int k = 0; k < 4; ++k) {
           // A corner r from the centre rises at v_z + (ω × r)_z = v_z + r_y ω_x − r_x ω_y.

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "retarget/core/error.hpp"
@@ -87,6 +88,20 @@ inline bool insideHull(const Eigen::Vector2d* hull, int size, const Eigen::Vecto
   for (int e = 0; e < size; ++e)
     if (hullEdge(hull, size, e, n, d) && n.dot(p) > d + 1e-12) return false;
   return true;
+}
+
+/// Distance from p to the nearest edge line of the hull: > 0 inside, < 0 outside (for a convex
+/// hull, the depth inside; outside, a lower bound of minus the distance); −∞ for fewer than 3
+/// vertices (no support).
+inline double hullClearance(const Eigen::Vector2d* hull, int size,
+                            const Eigen::Vector2d& p) noexcept {
+  double clearance =
+      size < 3 ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
+  Eigen::Vector2d n;
+  double d;
+  for (int e = 0; e < size; ++e)
+    if (hullEdge(hull, size, e, n, d)) clearance = std::min(clearance, d - n.dot(p));
+  return clearance;
 }
 
 }  // namespace retarget

@@ -20,6 +20,7 @@
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
+#include "retarget/retargeting/contact_schedule.hpp"
 #include "retarget/retargeting/retargeter.hpp"
 #include "retarget/retargeting/stance_detector.hpp"
 
@@ -44,6 +45,10 @@ struct RetargetingSummary {
   long supportedFrames = 0, comInside = 0;
   double worstSlip = 0, worstPenetration = 0;
   long spikes = 0;  // joint references limited by the smoothing filter's spike rejection
+  // With balance: lift-offs the robot delayed until its CoM was over the other feet, those
+  // that lifted after the longest hold anyway, and the longest delay (s).
+  long delayedLiftOffs = 0, forcedLiftOffs = 0;
+  double longestHold = 0;
 };
 
 /// What the offline loop adds to the plain retargeting (all off by default).
@@ -51,6 +56,14 @@ struct OfflineOptions {
   bool contacts = false;  // FootContact: stance feet neither slide nor sink; swing feet above
   bool balance = false;   // CenterOfMassSupport: CoM over the stance feet
   double smooth = 0.0;    // s: MinimumJerk horizon on the written joints (0: off)
+  // With balance: the CoM starts moving to the remaining foot this long (s) before the
+  // person's lift-off, and moves at most this fast (m/s) to a support it is outside of.
+  double preview = 0.3;
+  double transferSpeed = 0.5;
+  // With contacts: steps per second at least (substeps with interpolated targets), since the
+  // linearised contact drifts by O(dt²) per step: at 120 Hz a stance foot slipped 3–14 mm on
+  // CMU clips, at 480 Hz 0.2–1.3 mm.
+  double contactRate = 480.0;
   // rad per frame: the smoothing filter's spike rejection (with smooth > 0 only)
   double maxJump = std::numeric_limits<double>::infinity();
 };
@@ -81,6 +94,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     if (offline.contacts) contact.addFoot(f.frame, f.length, f.width, f.offset);
     if (offline.balance) support.addFoot(f.frame, f.length, f.width, f.offset);
   }
+  if (offline.balance) support.setReturnSpeed(offline.transferSpeed);
   Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact,
              CenterOfMassSupport>
       rt(model, map, options, JointPositionLimits(model), JointVelocityLimits(model), contact,
@@ -114,16 +128,46 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     base.p.z() -= lowest;
     rt.setConfiguration(base, rt.jointPositions());
   }
-  // Stance from the person's feet: MVNX contacts when the file has them, else height (above
-  // the lower foot) and speed.
-  StanceDetector detector(footSegments, feet);
-  const bool mvnxContacts = !motion.footContacts.empty() && feet == 2;
+  // Stance of the person's feet, for the whole take first (the preview looks ahead): MVNX
+  // contacts when the file has them, else height (above the lower foot) and speed.
+  using FeetFlags = std::array<bool, StanceDetector::kMaxFeet>;
+  std::vector<FeetFlags> person(motion.frames.size(), FeetFlags{true, true, true, true});
+  {
+    StanceDetector detector(footSegments, feet);
+    const bool mvnxContacts = !motion.footContacts.empty() && feet == 2;
+    for (std::size_t k = 1; k < motion.frames.size(); ++k) {
+      detector.update(motion.frames[k], motion.frames[k].time - motion.frames[k - 1].time);
+      for (int i = 0; i < feet; ++i) {
+        bool stance = detector.stance(i);
+        if (mvnxContacts) {
+          const auto& c = motion.footContacts[k];  // LeftHeel, LeftToe, RightHeel, RightToe
+          const bool left = file.feet[std::size_t(i)].side == "left";
+          stance = left ? (c[0] || c[1]) : (c[2] || c[3]);
+        }
+        person[k][std::size_t(i)] = stance;
+      }
+    }
+  }
+  // liftingSoon[k][i]: foot i bears weight at frame k and lifts within the preview.
+  std::vector<FeetFlags> liftingSoon(motion.frames.size(), FeetFlags{});
+  for (int i = 0; i < feet; ++i) {
+    double nextLiftOff = std::numeric_limits<double>::infinity();
+    for (std::size_t k = motion.frames.size(); k-- > 0;) {
+      const bool stance = person[k][std::size_t(i)];
+      if (!stance) nextLiftOff = motion.frames[k].time;
+      liftingSoon[k][std::size_t(i)] =
+          stance && nextLiftOff - motion.frames[k].time <= offline.preview;
+    }
+  }
+  // The robot's feet: with balance, a lift-off waits for the weight (ContactSchedule); else the
+  // person's schedule as it is.
+  ContactSchedule schedule(feet);
+  const bool scheduled = offline.balance && feet > 0;
   auto stanceAt = [&](std::size_t k, int foot) {
-    if (!mvnxContacts) return detector.stance(foot);
-    const auto& c = motion.footContacts[k];  // LeftHeel, LeftToe, RightHeel, RightToe
-    const bool left = file.feet[std::size_t(foot)].side == "left";
-    return left ? (c[0] || c[1]) : (c[2] || c[3]);
+    return scheduled ? schedule.contact(foot) : person[k][std::size_t(foot)];
   };
+  std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> soleCorners{};
+  const double stepRate = offline.contacts ? std::max(rate, offline.contactRate) : rate;
 
   const bool smoothing = offline.smooth > 0;
   MinimumJerk smoother(model, smoothing ? offline.smooth : 1.0, offline.maxJump);
@@ -144,13 +188,26 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     if (k > 0) {
       const HumanFrame& previous = motion.frames[k - 1];
       const double interval = frame.time - previous.time;
-      detector.update(frame, interval);
+      if (scheduled) {
+        forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+        const Vector3 com = centerOfMass(model, data);
+        for (int i = 0; i < feet; ++i) {
+          const Sole& foot = soles[std::size_t(i)];
+          const Pose sole = foot.pose(model, data);
+          for (int c = 0; c < 4; ++c)
+            soleCorners[std::size_t(i)][std::size_t(c)] = foot.corner(sole, c).head<2>();
+        }
+        schedule.update(person[k].data(), liftingSoon[k].data(), com.head<2>(), soleCorners.data(),
+                        interval);
+      }
       for (int i = 0; i < feet; ++i) {
         const bool stance = stanceAt(k, i);
         rt.template constraint<FootContact>().setStance(i, stance);
-        rt.template constraint<CenterOfMassSupport>().setStance(i, stance);
+        rt.template constraint<CenterOfMassSupport>().setStance(
+            i, scheduled ? schedule.support(i) : stance);
+        rt.template constraint<CenterOfMassSupport>().setContact(i, stance);
       }
-      const int substeps = rate > 0 ? std::max(1, int(std::lround(interval * rate))) : 1;
+      const int substeps = stepRate > 0 ? std::max(1, int(std::lround(interval * stepRate))) : 1;
       for (int j = 1; j <= substeps; ++j) {
         const HumanFrame* target = &frame;
         if (substeps > 1 && j < substeps) {
@@ -227,6 +284,9 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       onFrame(frame, rt.basePose(), s);
     ++sum.frames;
   }
+  sum.delayedLiftOffs = schedule.delayedLiftOffs();
+  sum.forcedLiftOffs = schedule.forcedLiftOffs();
+  sum.longestHold = schedule.longestHold();
   return sum;
 }
 

@@ -55,7 +55,7 @@ namespace retarget {
 enum class Status : std::uint8_t {
   Ok,
   ConstraintsInfeasible,  // the constraints' rows cannot all hold: bounds kept, rows relaxed
-  IterationLimit,         // QP stopped at its iteration bound: output within bounds, suboptimal
+  IterationLimit,         // QP stopped at its iteration bound, even with the rows relaxed: held
   InvalidTimeStep,        // dt not finite or ≤ 0: output held, velocities zero
   InvalidTarget,          // a target is not a finite rotation (or was never set): output held
   SolverFailure,          // the QP failed (should not happen with a regularised cost): held
@@ -112,7 +112,8 @@ struct RetargeterOptions {
 template <RotationError ErrorMap = LogMap, QpBackend Backend = ActiveSet,
           RetargetingConstraint... Constraints>
 class Retargeter {
-  static_assert(Backend::enforcesInequalities || !(Constraints::needsRows || ...),
+  static_assert(Backend::enforcesInequalities ||
+                    !((Constraints::needsRows || WritesEqualityRows<Constraints>) || ...),
                 "this QP backend ignores general rows (A x <= b), and a constraint of this "
                 "Retargeter needs them: use the ActiveSet backend or drop that constraint");
 
@@ -348,6 +349,8 @@ class Retargeter {
   const QpSolution& qpSolution() const { return solution_; }
   const QpProblem& qpProblem() const { return problem_; }
   const Backend& backend() const { return backend_; }
+  /// The QP solver, for its settings (e.g. ActiveSet::options); its sizes are the retargeter's.
+  Backend& backend() { return backend_; }
 
   /// R*_i: the desired world orientation of mapped link i (heading alignment included).
   const Matrix3& targetOrientation(int link) const { return targetR_[link]; }
@@ -454,15 +457,17 @@ class Retargeter {
     }
 
     const int nv = model_.nv(), links = linkCount();
-    int rows = 0, k = 0;
+    int rows = 0, equalities = 0, k = 0;
     std::apply(
         [&](const auto&... c) {
-          ((rowBlocks_[k++] = {rows, c.rows()}, rows += c.rows()), ...);
+          ((rowBlocks_[k++] = {rows, c.rows(), equalities, equalityRowsOf(c)}, rows += c.rows(),
+            equalities += equalityRowsOf(c)),
+           ...);
         },
         constraints_);
-    problem_.resize(nv, rows, 0);
-    solution_.resize(nv, rows, 0);
-    backend_.reserve(nv, rows, 0);
+    problem_.resize(nv, rows, equalities);
+    solution_.resize(nv, rows, equalities);
+    backend_.reserve(nv, rows, equalities);
     subtreeWeight_.setZero(model_.bodyCount());
     subtreeTarget_.setZero(3, model_.bodyCount());
     s_.setZero(model_.variableCount());
@@ -655,12 +660,25 @@ class Retargeter {
     // in the Constraints... list first, re-solving after each, until the rest is feasible (bounds
     // are never relaxed: the joint limits always hold). A relaxed constraint's rows are zeroed
     // for this solve only; apply() writes them afresh next tick.
-    for (int c = kConstraintCount - 1; c >= 0 && qpStatus_ == QpStatus::Infeasible; --c) {
-      const auto [first, count] = rowBlocks_[c];
-      if (count == 0) continue;
-      problem_.A.middleRows(first, count).setZero();
-      problem_.b.segment(first, count).setZero();
+    // An iteration limit (cycling at a degenerate vertex of the rows) is answered the same way.
+    const auto unsolved = [this] {
+      return qpStatus_ == QpStatus::Infeasible || qpStatus_ == QpStatus::IterationLimit;
+    };
+    for (int c = kConstraintCount - 1; c >= 0 && unsolved(); --c) {
+      const RowBlock& block = rowBlocks_[c];
+      if (block.count == 0 && block.equalityCount == 0) continue;
       relaxed |= 1u << c;
+      // Equality rows are first held at zero velocity (ν = 0 satisfies them): a foot whose
+      // drift correction the limits cannot follow stays where it is instead of sliding.
+      auto d = problem_.d.segment(block.equalityFirst, block.equalityCount);
+      if (!d.isZero(0.0)) {
+        d.setZero();
+        qpStatus_ = backend_.solve(problem_, solution_);
+        if (!unsolved()) break;
+      }
+      problem_.A.middleRows(block.first, block.count).setZero();
+      problem_.b.segment(block.first, block.count).setZero();
+      problem_.C.middleRows(block.equalityFirst, block.equalityCount).setZero();
       qpStatus_ = backend_.solve(problem_, solution_);
     }
     relaxed_ |= relaxed;
@@ -672,8 +690,10 @@ class Retargeter {
         status = Status::ConstraintsInfeasible;
         break;
       case QpStatus::IterationLimit:
-        status = Status::IterationLimit;
-        break;
+        // Even on the bounds alone: the iterate is not a solution, and a free variable (the
+        // base's) may be anywhere; keep the posture instead.
+        nu_.setZero();
+        return Status::IterationLimit;
       default:
         return Status::SolverFailure;
     }
@@ -687,9 +707,17 @@ class Retargeter {
     problem_.lower.setConstant(-std::numeric_limits<double>::infinity());
     problem_.upper.setConstant(std::numeric_limits<double>::infinity());
     const ConstraintContext context{model_, data_, base_, s_, dt};
-    int row = 0;
-    std::apply([&](auto&... c) { ((c.apply(context, problem_, row), row += c.rows()), ...); },
-               constraints_);
+    int row = 0, equality = 0;
+    const auto applyOne = [&](auto& c) {
+      if constexpr (WritesEqualityRows<std::remove_cvref_t<decltype(c)>>) {
+        c.apply(context, problem_, row, equality);
+        equality += c.equalityRows();
+      } else {
+        c.apply(context, problem_, row);
+      }
+      row += c.rows();
+    };
+    std::apply([&](auto&... c) { (applyOne(c), ...); }, constraints_);
   }
 
   void integrate(double dt) noexcept {
@@ -736,7 +764,8 @@ class Retargeter {
   static constexpr int kConstraintCount = static_cast<int>(sizeof...(Constraints));
   static_assert(kConstraintCount <= 32, "at most 32 constraint types (relaxedConstraints bits)");
   struct RowBlock {
-    int first = 0, count = 0;
+    int first = 0, count = 0;                  // inequality rows of A
+    int equalityFirst = 0, equalityCount = 0;  // equality rows of C
   };
   std::array<RowBlock, kConstraintCount> rowBlocks_{};
   std::uint32_t relaxed_ = 0;
