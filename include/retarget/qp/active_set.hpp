@@ -85,6 +85,7 @@ class ActiveSet {
     lambda_.setZero(q);
     rowOf_.assign(static_cast<std::size_t>(q), 0);
     freeIdx_.assign(static_cast<std::size_t>(n_), 0);
+    nonzero_.assign(static_cast<std::size_t>(n_), 0);
     pos_.assign(static_cast<std::size_t>(n_), -1);
     state_.assign(static_cast<std::size_t>(n_), BoundState::Free);
     inE_.assign(static_cast<std::size_t>(m_), 0);
@@ -184,7 +185,7 @@ class ActiveSet {
   StartResult start(const QpProblem& p, bool warm, bool ignoreRows) {
     ++starts_;
     nF_ = 0;
-    for (int i = 0; i < n_; ++i) {
+    for (int i = n_ - 1; i >= 0; --i) {  // decreasing: leaves first (see factorFree)
       BoundState st = BoundState::Free;
       if (p.lower[i] == p.upper[i])
         st = BoundState::Fixed;
@@ -345,7 +346,7 @@ class ActiveSet {
         v_.head(nF_).setZero();
         v_[pos_[candidate]] = sigma;
       }
-      lower().solveInPlace(v_.head(nF_));
+      solveLower(v_.head(nF_));
       // u = Qᵀ v, w = v − Q u (the part not explained by active rows), z_F = −L⁻ᵀ w, r = −R⁻¹ u.
       u_.head(q_).noalias() = Q_.topLeftCorner(nF_, q_).transpose() * v_.head(nF_);
       w_.head(nF_) = v_.head(nF_);
@@ -357,7 +358,7 @@ class ActiveSet {
         z_.head(nF_).setZero();
       } else {
         z_.head(nF_) = -w_.head(nF_);
-        lower().transpose().solveInPlace(z_.head(nF_));
+        solveLowerTransposed(z_.head(nF_));
       }
       r_.head(q_) = -u_.head(q_);
       upperR().solveInPlace(r_.head(q_));
@@ -433,6 +434,34 @@ class ActiveSet {
   // ---------------------------------------------------------------- linear algebra
   static double square(double a) { return a * a; }
 
+  // Triangular solves with L (nF_ × nF_, column-major), by columns: Eigen's general
+  // triangular solver works in panels of 8 with a matrix-vector product per panel, which at the
+  // sizes here (20–40) cost more than the arithmetic (17 % of a retargeting step, measured).
+  // By columns, the forward solve is an axpy and the transposed one a dot product, both on
+  // contiguous memory.
+  /// x ← L⁻¹ x (x has the size of the free set, or fewer leading entries).
+  template <class Vector>
+  void solveLower(Vector&& x) const noexcept {
+    const int n = static_cast<int>(x.size());
+    for (int j = 0; j < n; ++j) {
+      const double xj = x[j] / L_(j, j);
+      x[j] = xj;
+      const int below = n - j - 1;
+      if (below > 0 && xj != 0.0) x.tail(below) -= xj * L_.col(j).segment(j + 1, below);
+    }
+  }
+  /// x ← L⁻ᵀ x.
+  template <class Vector>
+  void solveLowerTransposed(Vector&& x) const noexcept {
+    const int n = static_cast<int>(x.size());
+    for (int j = n - 1; j >= 0; --j) {
+      const int below = n - j - 1;
+      double xj = x[j];
+      if (below > 0) xj -= L_.col(j).segment(j + 1, below).dot(x.tail(below));
+      x[j] = xj / L_(j, j);
+    }
+  }
+
   double boundSign(int i) const { return state_[i] == BoundState::Upper ? 1.0 : -1.0; }
 
   /// Coefficient of variable i in active row e (an equality row or an inequality row).
@@ -442,18 +471,50 @@ class ActiveSet {
   }
 
   /// L Lᵀ = H_FF, factored in place in L's storage.
+  /// By columns (left-looking: column j takes one axpy per earlier column k with L(j, k) ≠ 0),
+  /// on contiguous memory. Exact zeros are skipped: the free variables are taken in decreasing
+  /// index order, which for a retargeting problem (columns numbered root first) is leaves
+  /// first, and then H_FF, whose pattern is the tree's (a joint couples with its ancestors and
+  /// descendants only), factors without fill-in — most L(j, k) are exactly zero.
   bool factorFree(const QpProblem& p) {
-    for (int a = 0; a < nF_; ++a)
-      for (int c = 0; c <= a; ++c) L_(a, c) = p.H(freeIdx_[a], freeIdx_[c]);
-    Eigen::Ref<Eigen::MatrixXd> block = L_.topLeftCorner(nF_, nF_);
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(block);
-    return llt.info() == Eigen::Success;
+    const int n = nF_;
+    for (int c = 0; c < n; ++c) {
+      const double* h = p.H.col(freeIdx_[c]).data();  // symmetric: column, not row
+      double* l = L_.col(c).data();
+      for (int a = c; a < n; ++a) l[a] = h[freeIdx_[a]];
+    }
+    int* nonzero = nonzero_.data();
+    for (int j = 0; j < n; ++j) {
+      double* cj = L_.col(j).data();
+      int count = 0;
+      for (int k = 0; k < j; ++k)
+        if (L_(j, k) != 0.0) nonzero[count++] = k;
+      // Two columns per pass: half the loads and stores of column j.
+      int t = 0;
+      for (; t + 1 < count; t += 2) {
+        const double* c0 = L_.col(nonzero[t]).data();
+        const double* c1 = L_.col(nonzero[t + 1]).data();
+        const double l0 = c0[j], l1 = c1[j];
+        for (int i = j; i < n; ++i) cj[i] -= l0 * c0[i] + l1 * c1[i];
+      }
+      if (t < count) {
+        const double* c0 = L_.col(nonzero[t]).data();
+        const double l0 = c0[j];
+        for (int i = j; i < n; ++i) cj[i] -= l0 * c0[i];
+      }
+      const double d2 = cj[j];
+      if (!(d2 > 0.0) || !std::isfinite(d2)) return false;
+      const double d = std::sqrt(d2), inverse = 1.0 / d;
+      cj[j] = d;
+      for (int i = j + 1; i < n; ++i) cj[i] *= inverse;
+    }
+    return true;
   }
 
   /// W column c = L⁻¹ (row e restricted to F).
   void computeWColumn(const QpProblem& p, int c) {
     for (int k = 0; k < nF_; ++k) W_(k, c) = rowCoefficient(p, c, freeIdx_[k]);
-    lower().solveInPlace(W_.col(c).head(nF_));
+    solveLower(W_.col(c).head(nF_));
   }
 
   /// Gram–Schmidt of W column c against Q's first c columns, twice ("twice is enough").
@@ -559,7 +620,7 @@ class ActiveSet {
   bool freeVariable(const QpProblem& p, int i) {
     const int k = nF_;
     for (int t = 0; t < k; ++t) tmp_[t] = p.H(freeIdx_[t], i);
-    lower().solveInPlace(tmp_.head(k));
+    solveLower(tmp_.head(k));
     const double d2 = p.H(i, i) - tmp_.head(k).squaredNorm();
     if (!(d2 > 0.0)) return false;
     const double d = std::sqrt(d2);
@@ -582,14 +643,19 @@ class ActiveSet {
   /// x (dx_) and λ (dl_).
   void solveKkt() {
     v_.head(nF_) = rhsA_.head(nF_);
-    lower().solveInPlace(v_.head(nF_));
+    solveLower(v_.head(nF_));
+    if (q_ == 0) {  // bounds only (the usual retargeting tick): x = L⁻ᵀ L⁻¹ a
+      dx_.head(nF_) = v_.head(nF_);
+      solveLowerTransposed(dx_.head(nF_));
+      return;
+    }
     dl_.head(q_).noalias() = W_.topLeftCorner(nF_, q_).transpose() * v_.head(nF_);
     dl_.head(q_) -= rhsC_.head(q_);
     R_.topLeftCorner(q_, q_).transpose().triangularView<Eigen::Lower>().solveInPlace(dl_.head(q_));
     upperR().solveInPlace(dl_.head(q_));
     dx_.head(nF_) = v_.head(nF_);
     dx_.head(nF_).noalias() -= W_.topLeftCorner(nF_, q_) * dl_.head(q_);
-    lower().transpose().solveInPlace(dx_.head(nF_));
+    solveLowerTransposed(dx_.head(nF_));
   }
 
   /// x_F and λ_E that solve the equality-constrained problem on the working set, with two
@@ -693,7 +759,7 @@ class ActiveSet {
         s.boundMultipliers[i] = 0.0;
         continue;
       }
-      double g = p.g[i] + p.H.row(i).dot(s.x);
+      double g = p.g[i] + p.H.col(i).dot(s.x);  // symmetric: the contiguous column
       for (int e = 0; e < q_; ++e) g += rowCoefficient(p, e, i) * lambda_[e];
       s.boundMultipliers[i] = -g;
     }
@@ -723,6 +789,7 @@ class ActiveSet {
   Eigen::VectorXd residual_;
   bool residualCurrent_ = false;  // residual_ matches the current x_ and λ
   std::vector<int> rowOf_, freeIdx_, pos_;
+  std::vector<int> nonzero_;  // factorFree: the columns k < j with L(j, k) ≠ 0
   std::vector<BoundState> state_, warmState_;
   std::vector<char> inE_, warmRow_;
   bool haveWarm_ = false;
