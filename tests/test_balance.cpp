@@ -576,6 +576,49 @@ TEST_CASE("Offline loop: contacts and balance on the shipped humanoid", "[balanc
   CHECK(on.worstSlip < 2e-3);
   CHECK(on.worstPenetration < 1e-3);
   CHECK(on.meanOverLinks() < off.meanOverLinks() + 0.2);  // the upper body still tracks
+  // --base-position: the base follows the pelvis, its travel scaled by the leg-length ratio.
+  // Guards the target (scale, world turn, the ground offset): with nothing else on the base's
+  // position (no contacts), deadbeat tracking puts the base on it each frame, so its path from
+  // the first frame is scale × the pelvis's path, turned into the robot's world (to 1e-6 m: the
+  // regularisation's share).
+  {
+    OfflineOptions tracking;
+    tracking.basePosition = true;
+    const int pelvis = motion.findSegment(file.links[std::size_t(file.baseLink)].human);
+    REQUIRE(pelvis >= 0);
+    std::vector<Vector3> path, pelvisPath;
+    const RetargetingSummary tracked = retargetMotion<LogMap>(
+        robot, file, map, motion, 0.0,
+        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd&) {
+          path.push_back(base.p);
+          pelvisPath.push_back(f.positions[std::size_t(pelvis)]);
+        },
+        tracking);
+    const double scale = tracked.baseScale;
+    CHECK(scale > 0.3);
+    CHECK(scale < 3.0);
+    double worst = 0, travel = 0;
+    for (std::size_t k = 1; k < path.size(); ++k) {
+      travel = std::max(travel, (pelvisPath[k] - pelvisPath.front()).norm());
+      const Vector3 expected =
+          scale * (map.robotWorld_R_humanWorld * (pelvisPath[k] - pelvisPath.front()));
+      worst = std::max(worst, (path[k] - path.front() - expected).norm());
+    }
+    std::printf(
+        "base position: leg-length ratio %.3f; pelvis moved %.1f mm, base off its target "
+        "%.1e m\n",
+        scale, 1000 * travel, worst);
+    CHECK(worst < 1e-6);
+    CHECK(travel > 0.01);  // the person's pelvis did move (it dips with the knees)
+    MappingFile noLegs = file;
+    noLegs.links.erase(std::remove_if(noLegs.links.begin(), noLegs.links.end(),
+                                      [](const MappingFile::Link& l) {
+                                        return l.human.find("Leg") != std::string::npos;
+                                      }),
+                       noLegs.links.end());
+    noLegs.baseLink = file.baseLink;
+    CHECK_THROWS_WITH(legLengthRatio(robot, noLegs, motion), Catch::Contains("UpperLeg"));
+  }
   // --contacts without feet in the mapping is an error naming the file.
   MappingFile bare = file;
   bare.feet.clear();

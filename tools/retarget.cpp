@@ -1,7 +1,8 @@
 // The `retarget` command: retargeting from files.
 //   retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
-//                [--contacts] [--balance] [--smooth SECONDS] [--max-jump RAD]
+//                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
+//                [--max-jump RAD]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
@@ -221,6 +222,9 @@ int run(const RunOptions& o) {
         "  weight shifts: %ld lift-offs waited for the CoM to be over the other foot (longest "
         "%.2f s), %ld lifted before it was\n",
         summary.delayedLiftOffs, summary.longestHold, summary.forcedLiftOffs);
+  if (o.offline.basePosition)
+    std::printf("  base: follows the pelvis, scaled by the leg-length ratio %.3f\n",
+                summary.baseScale);
   if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);
@@ -283,7 +287,8 @@ void usage() {
       "usage:\n"
       "  retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv\n"
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
-      "               [--contacts] [--balance] [--smooth SECONDS] [--max-jump RAD]\n"
+      "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
+      "               [--max-jump RAD]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -321,6 +326,8 @@ int main(int argc, char** argv) {
           o.offline.contacts = true;
         else if (args[i] == "--balance")
           o.offline.balance = true;
+        else if (args[i] == "--base-position")
+          o.offline.basePosition = true;
         else if (args[i] == "--smooth" || args[i] == "--max-jump") {
           const std::string flag = args[i], v = value(i);
           char* end = nullptr;

@@ -49,6 +49,7 @@ struct RetargetingSummary {
   // that lifted after the longest hold anyway, and the longest delay (s).
   long delayedLiftOffs = 0, forcedLiftOffs = 0;
   double longestHold = 0;
+  double baseScale = 0;  // with base position tracking: the leg-length ratio used (else 0)
 };
 
 /// What the offline loop adds to the plain retargeting (all off by default).
@@ -66,7 +67,52 @@ struct OfflineOptions {
   double contactRate = 480.0;
   // rad per frame: the smoothing filter's spike rejection (with smooth > 0 only)
   double maxJump = std::numeric_limits<double>::infinity();
+  // The floating base follows the person's pelvis (the mapping's base segment), its travel
+  // scaled by the robot's leg length over the person's (thigh + shank, from the links mapped
+  // to UpperLeg, LowerLeg and Foot): without it the base only moves as the constraints push it,
+  // and a walking person's robot walks on the spot.
+  bool basePosition = false;
+  double basePositionWeight = 1.0;
 };
+
+/// Leg length (thigh + shank) of the robot (origins of the links the mapping gives UpperLeg,
+/// LowerLeg and Foot, at the neutral posture) over the person's (those segments' positions in
+/// the first frame), summed over the sides the mapping has; throws naming the file when none.
+inline double legLengthRatio(const Model& model, const MappingFile& file, const Motion& motion) {
+  Data data(model);
+  forwardKinematics(model, data, Pose{}, Eigen::VectorXd::Zero(model.variableCount()));
+  const HumanFrame& first = motion.frames.front();
+  double human = 0, robot = 0;
+  int sides = 0;
+  for (const char* side : {"Left", "Right"}) {
+    std::array<int, 3> segment{}, frame{};
+    bool found = true;
+    const char* parts[] = {"UpperLeg", "LowerLeg", "Foot"};
+    for (std::size_t j = 0; j < 3; ++j) {
+      const std::string name = std::string(side) + parts[j];
+      segment[j] = motion.findSegment(name);
+      frame[j] = -1;
+      for (const MappingFile::Link& link : file.links)
+        if (link.human == name) frame[j] = model.findFrame(link.robot);
+      found = found && segment[j] >= 0 && frame[j] >= 0;
+    }
+    if (!found) continue;
+    for (std::size_t j = 0; j < 2; ++j) {
+      human +=
+          (first.positions[std::size_t(segment[j])] - first.positions[std::size_t(segment[j + 1])])
+              .norm();
+      robot += (updateFramePlacement(model, data, frame[j]).p -
+                updateFramePlacement(model, data, frame[j + 1]).p)
+                   .norm();
+    }
+    ++sides;
+  }
+  if (sides == 0 || !(human > 0) || !(robot > 0) || !std::isfinite(robot / human))
+    throw Error(file.source +
+                ": --base-position scales the pelvis by the leg lengths: map a leg's UpperLeg, "
+                "LowerLeg and Foot segments (and the motion must have them)");
+  return robot / human;
+}
 
 template <class ErrorMap, class OnFrame>
 RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, const LinkMap& map,
@@ -75,6 +121,20 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   if (motion.frames.empty()) throw Error(motion.source + ": the motion has no frame");
   RetargeterOptions options;
   if (file.regularization) options.regularization = *file.regularization;
+  double baseScale = 0;
+  if (offline.basePosition) {
+    if (!model.floatingBase() || file.baseLink < 0)
+      throw Error(file.source + ": --base-position needs a floating base and a 'base' entry");
+    const std::string& segment = file.links[std::size_t(file.baseLink)].human;
+    const int pelvis = motion.findSegment(segment);
+    if (pelvis < 0)
+      throw Error(file.source + ": the motion has no segment '" + segment + "' for the base");
+    baseScale = legLengthRatio(model, file, motion);
+    options.basePosition.enabled = true;
+    options.basePosition.segment = pelvis;
+    options.basePosition.scale = baseScale;
+    options.basePosition.weight = offline.basePositionWeight;
+  }
   // The feet, for the constraints (when asked for) and for the measurements (always).
   if ((offline.contacts || offline.balance) && file.feet.empty())
     throw Error(file.source + ": --contacts and --balance need the feet (a 'feet' entry)");
@@ -127,6 +187,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     Pose base = rt.basePose();
     base.p.z() -= lowest;
     rt.setConfiguration(base, rt.jointPositions());
+    if (offline.basePosition) rt.setBasePositionOffset(Vector3(0, 0, -lowest));
   }
   // Stance of the person's feet, for the whole take first (the preview looks ahead): MVNX
   // contacts when the file has them, else height (above the lower foot) and speed.
@@ -175,6 +236,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
 
   RetargetingSummary sum;
   sum.feet = feet > 0;
+  sum.baseScale = baseScale;
   const int links = rt.linkCount();
   sum.errorSum.assign(links, 0.0);
   sum.errorMax.assign(links, 0.0);

@@ -289,6 +289,14 @@ class Retargeter {
     return status;
   }
 
+  /// Moves the base position target by a constant from now on (BasePositionTracking::offset):
+  /// e.g. to keep the target where the robot stands after the host placed it on the ground.
+  void setBasePositionOffset(const Vector3& offset) noexcept {
+    if (!offset.allFinite()) return;
+    basePositionTarget_ += offset - options_.basePosition.offset;
+    options_.basePosition.offset = offset;
+  }
+
   /// Base position target (world) and its velocity, when base position tracking is enabled.
   void setBasePositionTarget(const Vector3& position, const Vector3& velocity) noexcept {
     if (!position.allFinite() || !velocity.allFinite()) return;
