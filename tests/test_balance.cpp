@@ -17,6 +17,7 @@
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
 #include "retarget/generators/human_motion.hpp"
+#include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/retarget_motion.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
@@ -395,7 +396,8 @@ TEST_CASE("Retargeter: an iteration limit holds the posture", "[balance]") {
 // ------------------------------------------------------------------ the contact schedule
 // What it guards: a lift-off waits until the CoM is over the remaining foot (and is counted);
 // the foot waiting no longer counts for the support, so the CoM can move; the last foot on the
-// ground waits for another (no robot flight); a hold ends after maxHold (counted as forced);
+// ground waits for another however long (no robot flight); any other hold ends after maxHold
+// (counted as forced);
 // the preview moves the support before the lift-off; a person in the air leaves the support on
 // the foot the CoM is most over.
 
@@ -416,7 +418,8 @@ std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> sideBySide() {
 TEST_CASE("Contact schedule: lift-offs wait for the weight", "[balance]") {
   const auto soles = sideBySide();
   const Eigen::Vector2d middle(0, 0), overRight(0, -0.1), overLeft(0, 0.1);
-  const bool both[] = {true, true}, rightOnly[] = {false, true}, none[] = {false, false};
+  const bool both[] = {true, true}, rightOnly[] = {false, true}, leftOnly[] = {true, false},
+             none[] = {false, false};
   SECTION("a lift-off waits until the CoM is over the other foot") {
     ContactSchedule schedule(2);
     schedule.update(both, nullptr, middle, soles.data(), 0.01);
@@ -432,19 +435,24 @@ TEST_CASE("Contact schedule: lift-offs wait for the weight", "[balance]") {
     CHECK(schedule.forcedLiftOffs() == 0);
     CHECK(schedule.longestHold() == Approx(0.01));
   }
-  SECTION("the last foot waits for another; a hold ends after maxHold") {
+  SECTION("the last foot waits for another, however long; a hold ends after maxHold") {
     ContactScheduleOptions options;
     options.maxHold = 0.05;
     ContactSchedule schedule(2, options);
     schedule.update(rightOnly, nullptr, overRight, soles.data(), 0.01);
     REQUIRE(!schedule.contact(0));
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < 20; ++k) {
       schedule.update(none, nullptr, overRight, soles.data(), 0.01);  // the person jumps
       CHECK(schedule.contact(1));
       CHECK(schedule.support(1));
     }
-    for (int k = 0; k < 3; ++k) schedule.update(none, nullptr, overRight, soles.data(), 0.01);
-    CHECK(!schedule.contact(1));
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01);  // lands on both feet
+    for (int k = 0; k < 4; ++k) {  // lifts the right, the CoM stays over it: held ...
+      schedule.update(leftOnly, nullptr, overRight, soles.data(), 0.01);
+      CHECK(schedule.contact(1));
+    }
+    for (int k = 0; k < 3; ++k) schedule.update(leftOnly, nullptr, overRight, soles.data(), 0.01);
+    CHECK(!schedule.contact(1));  // ... until maxHold
     CHECK(schedule.forcedLiftOffs() == 1);
   }
   SECTION("the preview moves the support before the lift-off") {
@@ -628,4 +636,54 @@ TEST_CASE("Offline loop: contacts and balance on the shipped humanoid", "[balanc
                         robot, bare, map, motion, 0.0,
                         [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o),
                     Catch::Contains("feet"));
+}
+
+// Issue 7's acceptance, on real data: CMU 05_14_daz (a hopping dance), 10_02_daz (a kick) and
+// 02_01 (a walk) onto iCub and Atlas with contacts and balance on: the CoM projects inside the
+// hull of the feet on the ground on every frame that has one, no foot slips 2 mm within a
+// contact phase, no sole corner goes 1 mm into the ground; with the options off the same runs
+// fail all three (the test can fail). Measured from the written postures by the same loop as
+// `retarget run` (figures printed).
+TEST_CASE("Offline loop: balance on CMU clips onto iCub and Atlas", "[balance][data]") {
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping the CMU clips onto iCub and Atlas");
+    return;
+  }
+  const auto robots = test::sharedData() / "robots";
+  const std::pair<const char*, std::filesystem::path> cases[] = {
+      {"icub", robots / "icub/iCubGazeboV2_5.urdf"},
+      {"atlas", robots / "atlas/atlas_convex_hull.urdf"}};
+  for (const auto& [name, urdf] : cases) {
+    const MappingFile file =
+        loadMapping((test::sourceDir() / "configs" / (std::string(name) + ".yaml")).string());
+    const Model model = loadUrdf(urdf.string(), Base::Floating);
+    for (const char* clip : {"05_14_daz", "10_02_daz", "02_01"}) {
+      const Motion motion =
+          readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
+      const LinkMap map = resolveMapping(file, model, motion);
+      auto run = [&](bool on) {
+        OfflineOptions o;
+        o.contacts = o.balance = on;
+        return retargetMotion<LogMap>(
+            model, file, map, motion, 0.0,
+            [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o);
+      };
+      const RetargetingSummary off = run(false), on = run(true);
+      const double inside = 100.0 * on.comInside / std::max(1L, on.supportedFrames);
+      std::printf(
+          "%s %s: CoM over the soles %.1f%% / %.1f%%, slip %.2f / %.1f mm, deepest corner %.2f "
+          "/ %.1f mm (on / off)\n",
+          name, clip, inside, 100.0 * off.comInside / std::max(1L, off.supportedFrames),
+          1000 * on.worstSlip, 1000 * off.worstSlip, 1000 * on.worstPenetration,
+          1000 * off.worstPenetration);
+      INFO(name << " " << clip);
+      CHECK(on.supportedFrames > 0);
+      CHECK(on.comInside == on.supportedFrames);
+      CHECK(on.worstSlip < 2e-3);
+      CHECK(on.worstPenetration < 1e-3);
+      CHECK(off.comInside < off.supportedFrames);
+      CHECK(off.worstSlip > 2e-3);
+      CHECK(off.worstPenetration > 1e-3);
+    }
+  }
 }

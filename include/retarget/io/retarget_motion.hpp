@@ -224,9 +224,16 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   // person's schedule as it is.
   ContactSchedule schedule(feet);
   const bool scheduled = offline.balance && feet > 0;
+  // What the measurements and the CoM count as a foot on the ground: with the schedule, a foot
+  // in contact whose sole is down (a landing foot is not yet support) ...
   auto stanceAt = [&](std::size_t k, int foot) {
+    return scheduled ? schedule.onGround(foot) : person[k][std::size_t(foot)];
+  };
+  // ... while FootContact holds every foot in contact, landing ones too.
+  auto contactAt = [&](std::size_t k, int foot) {
     return scheduled ? schedule.contact(foot) : person[k][std::size_t(foot)];
   };
+  constexpr double kGrounded = 0.002;  // m: a sole whose lowest corner is this low is down
   std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> soleCorners{};
   const double stepRate = offline.contacts ? std::max(rate, offline.contactRate) : rate;
 
@@ -253,18 +260,24 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       if (scheduled) {
         forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
         const Vector3 com = centerOfMass(model, data);
+        FeetFlags grounded{};
         for (int i = 0; i < feet; ++i) {
           const Sole& foot = soles[std::size_t(i)];
           const Pose sole = foot.pose(model, data);
-          for (int c = 0; c < 4; ++c)
-            soleCorners[std::size_t(i)][std::size_t(c)] = foot.corner(sole, c).head<2>();
+          double lowest = std::numeric_limits<double>::infinity();
+          for (int c = 0; c < 4; ++c) {
+            const Vector3 corner = foot.corner(sole, c);
+            soleCorners[std::size_t(i)][std::size_t(c)] = corner.head<2>();
+            lowest = std::min(lowest, corner.z());
+          }
+          grounded[std::size_t(i)] = lowest < kGrounded;
         }
         schedule.update(person[k].data(), liftingSoon[k].data(), com.head<2>(), soleCorners.data(),
-                        interval);
+                        interval, grounded.data());
       }
       for (int i = 0; i < feet; ++i) {
         const bool stance = stanceAt(k, i);
-        rt.template constraint<FootContact>().setStance(i, stance);
+        rt.template constraint<FootContact>().setStance(i, contactAt(k, i));
         rt.template constraint<CenterOfMassSupport>().setStance(
             i, scheduled ? schedule.support(i) : stance);
         rt.template constraint<CenterOfMassSupport>().setContact(i, stance);

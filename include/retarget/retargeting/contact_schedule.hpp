@@ -13,7 +13,7 @@
 //  - with a preview (offline, where the person's schedule is known ahead), a foot whose
 //    lift-off is due within the preview stops counting for the CoM at once, so that the weight
 //    moves while both feet are down and the lift-off is usually not delayed at all.
-// The last foot on the ground stays there until another touches down (at most maxHold), and
+// The last foot on the ground stays there until another touches down (however long), and
 // always counts for the CoM (there is nowhere else to move it).
 //
 // Outputs: contact(i) for FootContact::setStance, support(i) for
@@ -35,7 +35,8 @@ namespace retarget {
 
 struct ContactScheduleOptions {
   double clearance = 0.005;  // m: how far inside the remaining support the CoM must be to lift
-  double maxHold = 1.0;      // s: a lift-off waits at most this long for the weight
+  double maxHold =
+      1.0;  // s: a lift-off waits at most this long for the weight (not the last foot's)
 };
 
 class ContactSchedule {
@@ -54,10 +55,14 @@ class ContactSchedule {
   /// One tick of dt (s): `personStance[i]` whether the person's foot i bears weight,
   /// `liftingSoon[i]` whether its lift-off is due within the preview (nullptr: no preview),
   /// `com` the robot's CoM in the ground plane and `soles[i]` the robot soles' corners, at the
-  /// posture the next step starts from.
+  /// posture the next step starts from; `grounded[i]` whether sole i is on the ground (nullptr:
+  /// all are). A foot in contact but not yet grounded is landing: FootContact is putting it
+  /// down, and until it is there it neither supports the CoM nor lets another foot lift.
   void update(const bool* personStance, const bool* liftingSoon, const Eigen::Vector2d& com,
-              const Corners* soles, double dt) noexcept {
+              const Corners* soles, double dt, const bool* grounded = nullptr) noexcept {
     held_ = 0;
+    for (int i = 0; i < feet_; ++i)
+      grounded_[static_cast<std::size_t>(i)] = grounded == nullptr || grounded[i];
     for (int i = 0; i < feet_; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
       if (personStance[i]) {
@@ -72,8 +77,8 @@ class ContactSchedule {
       // bridged on that foot).
       const bool others = anyOtherContact(i);
       const double clearance = others ? clearanceWithout(i, com, soles) : 0.0;
-      if ((others && clearance >= options_.clearance) || holding_[k] >= options_.maxHold) {
-        if (!others || clearance < options_.clearance) ++forcedLiftOffs_;
+      if (others && (clearance >= options_.clearance || holding_[k] >= options_.maxHold)) {
+        if (clearance < options_.clearance) ++forcedLiftOffs_;
         contact_[k] = false;
         holding_[k] = 0.0;
         continue;
@@ -92,14 +97,14 @@ class ContactSchedule {
       for (int i = 0; i < feet_; ++i) {
         const std::size_t k = static_cast<std::size_t>(i);
         const bool soon = pass == 0 && liftingSoon && liftingSoon[i];
-        support_[k] = contact_[k] && personStance[i] && !soon;
+        support_[k] = onGround(i) && personStance[i] && !soon;
         supporting += support_[k];
       }
     if (supporting == 0) {
       int best = -1;
       double bestClearance = -std::numeric_limits<double>::infinity();
       for (int i = 0; i < feet_; ++i) {
-        if (!contact_[static_cast<std::size_t>(i)]) continue;
+        if (!onGround(i)) continue;
         const double c = clearanceOver(i, com, soles);
         if (best < 0 || c > bestClearance) {
           best = i;
@@ -111,6 +116,10 @@ class ContactSchedule {
   }
 
   bool contact(int foot) const { return contact_[static_cast<std::size_t>(foot)]; }
+  /// In contact and on the ground: what bears the robot's weight (the support polygon's feet).
+  bool onGround(int foot) const {
+    return contact_[static_cast<std::size_t>(foot)] && grounded_[static_cast<std::size_t>(foot)];
+  }
   bool support(int foot) const { return support_[static_cast<std::size_t>(foot)]; }
   /// Feet held on the ground in the last update, waiting for the weight.
   int held() const { return held_; }
@@ -122,7 +131,7 @@ class ContactSchedule {
  private:
   bool anyOtherContact(int foot) const {
     for (int j = 0; j < feet_; ++j)
-      if (j != foot && contact_[static_cast<std::size_t>(j)]) return true;
+      if (j != foot && onGround(j)) return true;
     return false;
   }
 
@@ -140,7 +149,7 @@ class ContactSchedule {
     std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> hull;
     int n = 0;
     for (int j = 0; j < feet_; ++j)
-      if (j != foot && contact_[static_cast<std::size_t>(j)])
+      if (j != foot && onGround(j))
         for (const Eigen::Vector2d& c : soles[j]) points[static_cast<std::size_t>(n++)] = c;
     const int size = convexHull(points.data(), n, hull.data());
     return hullClearance(hull.data(), size, com);
@@ -149,6 +158,7 @@ class ContactSchedule {
   int feet_;
   ContactScheduleOptions options_;
   std::array<bool, kMaxFeet> contact_{true, true, true, true}, support_{true, true, true, true};
+  std::array<bool, kMaxFeet> grounded_{true, true, true, true};
   std::array<double, kMaxFeet> holding_{};
   int held_ = 0;
   long delayedLiftOffs_ = 0, forcedLiftOffs_ = 0;

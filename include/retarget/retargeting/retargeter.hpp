@@ -474,6 +474,10 @@ class Retargeter {
         },
         constraints_);
     problem_.resize(nv, rows, equalities);
+    rowsBackup_.A.setZero(rows, nv);
+    rowsBackup_.b.setZero(rows);
+    rowsBackup_.C.setZero(equalities, nv);
+    rowsBackup_.d.setZero(equalities);
     solution_.resize(nv, rows, equalities);
     backend_.reserve(nv, rows, equalities);
     subtreeWeight_.setZero(model_.bodyCount());
@@ -663,32 +667,16 @@ class Retargeter {
     buildCost(dt);
     applyConstraints(dt);
     qpStatus_ = backend_.solve(problem_, solution_);
-    std::uint32_t relaxed = 0;
-    // Rows that cannot all hold: relax whole constraints in a fixed priority order, the last
-    // in the Constraints... list first, re-solving after each, until the rest is feasible (bounds
-    // are never relaxed: the joint limits always hold). A relaxed constraint's rows are zeroed
-    // for this solve only; apply() writes them afresh next tick.
-    // An iteration limit (cycling at a degenerate vertex of the rows) is answered the same way.
-    const auto unsolved = [this] {
-      return qpStatus_ == QpStatus::Infeasible || qpStatus_ == QpStatus::IterationLimit;
-    };
-    for (int c = kConstraintCount - 1; c >= 0 && unsolved(); --c) {
-      const RowBlock& block = rowBlocks_[c];
-      if (block.count == 0 && block.equalityCount == 0) continue;
-      relaxed |= 1u << c;
-      // Equality rows are first held at zero velocity (ν = 0 satisfies them): a foot whose
-      // drift correction the limits cannot follow stays where it is instead of sliding.
-      auto d = problem_.d.segment(block.equalityFirst, block.equalityCount);
-      if (!d.isZero(0.0)) {
-        d.setZero();
-        qpStatus_ = backend_.solve(problem_, solution_);
-        if (!unsolved()) break;
-      }
-      problem_.A.middleRows(block.first, block.count).setZero();
-      problem_.b.segment(block.first, block.count).setZero();
-      problem_.C.middleRows(block.equalityFirst, block.equalityCount).setZero();
-      qpStatus_ = backend_.solve(problem_, solution_);
-    }
+    // Rows that cannot all hold (or an iteration limit: cycling at a degenerate vertex of the
+    // rows): the constraints are taken back in priority order, the first in Constraints...
+    // first, each in the strongest form that stays feasible with the ones before it: obeyed;
+    // else held — its equality rows at zero velocity, its rows that ask for motion (b < 0: get
+    // back inside at some speed) at "no further out" (b = 0), which ν = 0 satisfies; else
+    // dropped. A stance foot whose drift correction the joint limits cannot follow thus stays
+    // where it is instead of sliding, and a CoM that cannot be brought back over the feet goes
+    // no further out, while a later row that contradicts an earlier one gives way to it. The
+    // bounds (joint limits) are never relaxed. apply() writes every row afresh next tick.
+    const std::uint32_t relaxed = unsolved() ? relaxConstraints() : 0;
     relaxed_ |= relaxed;
     Status status = relaxed != 0 ? Status::ConstraintsInfeasible : Status::Ok;
     switch (qpStatus_) {
@@ -709,6 +697,59 @@ class Retargeter {
     nu_ = solution_.x;
     integrate(dt);
     return status;
+  }
+
+  bool unsolved() const noexcept {
+    return qpStatus_ == QpStatus::Infeasible || qpStatus_ == QpStatus::IterationLimit;
+  }
+
+  /// The fallback of substep() for rows that cannot all hold; returns the constraints held or
+  /// dropped (bit k: the k-th of Constraints...) and leaves the solution of the final problem.
+  std::uint32_t relaxConstraints() noexcept {
+    rowsBackup_.A = problem_.A;  // sized at set-up: no allocation
+    rowsBackup_.b = problem_.b;
+    rowsBackup_.C = problem_.C;
+    rowsBackup_.d = problem_.d;
+    problem_.A.setZero();
+    problem_.b.setZero();
+    problem_.C.setZero();
+    problem_.d.setZero();
+    std::uint32_t relaxed = 0;
+    bool solved = false;
+    for (int c = 0; c < kConstraintCount; ++c) {
+      const RowBlock& k = rowBlocks_[c];
+      if (k.count == 0 && k.equalityCount == 0) continue;
+      auto A = problem_.A.middleRows(k.first, k.count);
+      auto b = problem_.b.segment(k.first, k.count);
+      auto C = problem_.C.middleRows(k.equalityFirst, k.equalityCount);
+      auto d = problem_.d.segment(k.equalityFirst, k.equalityCount);
+      A = rowsBackup_.A.middleRows(k.first, k.count);  // obeyed
+      b = rowsBackup_.b.segment(k.first, k.count);
+      C = rowsBackup_.C.middleRows(k.equalityFirst, k.equalityCount);
+      d = rowsBackup_.d.segment(k.equalityFirst, k.equalityCount);
+      qpStatus_ = backend_.solve(problem_, solution_);
+      if (!unsolved()) {
+        solved = true;
+        continue;
+      }
+      relaxed |= 1u << c;
+      if (!d.isZero(0.0) || (b.array() < 0.0).any()) {  // held
+        d.setZero();
+        b = b.cwiseMax(0.0);
+        qpStatus_ = backend_.solve(problem_, solution_);
+        if (!unsolved()) {
+          solved = true;
+          continue;
+        }
+      }
+      A.setZero();  // dropped
+      b.setZero();
+      C.setZero();
+      d.setZero();
+      solved = false;
+    }
+    if (!solved) qpStatus_ = backend_.solve(problem_, solution_);
+    return relaxed;
   }
 
   void applyConstraints(double dt) noexcept {
@@ -776,6 +817,10 @@ class Retargeter {
     int equalityFirst = 0, equalityCount = 0;  // equality rows of C
   };
   std::array<RowBlock, kConstraintCount> rowBlocks_{};
+  struct {
+    Eigen::MatrixXd A, C;
+    Eigen::VectorXd b, d;
+  } rowsBackup_;  // the rows as the constraints wrote them, while relaxConstraints() works
   std::uint32_t relaxed_ = 0;
   Status status_ = Status::Ok;
 
