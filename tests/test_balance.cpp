@@ -507,6 +507,20 @@ TEST_CASE("Mapping files: feet", "[balance]") {
   CHECK_THROWS_WITH(
       parseMapping(head + "feet:\n  left: {frame: l_sole, size: [0.1, -1]}\n", "f.yaml"),
       Catch::Contains("'size' must be > 0"));
+  // The offline defaults (what `retarget run` turns on for this robot unasked).
+  const std::string feet = "feet:\n  left: {frame: l_sole, size: [0.1, 0.05]}\n";
+  const MappingFile o = parseMapping(
+      head + feet + "offline: {contacts: true, balance: true, base_position: true, smooth: 0.1}\n",
+      "f.yaml");
+  CHECK((o.offline.contacts && o.offline.balance && o.offline.basePosition));
+  CHECK(o.offline.smooth == 0.1);
+  CHECK(!m.offline.contacts);  // off unless asked
+  CHECK_THROWS_WITH(parseMapping(head + feet + "offline: {jump: true}\n", "f.yaml"),
+                    Catch::Contains("f.yaml:7") && Catch::Contains("unknown key 'jump'"));
+  CHECK_THROWS_WITH(parseMapping(head + feet + "offline: {smooth: -1}\n", "f.yaml"),
+                    Catch::Contains("'smooth'"));
+  CHECK_THROWS_WITH(parseMapping(head + "offline: {balance: true}\n", "f.yaml"),
+                    Catch::Contains("needs 'feet'"));
 }
 
 TEST_CASE("Stance detector: height and speed with hysteresis", "[balance]") {

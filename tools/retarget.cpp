@@ -181,13 +181,20 @@ void writeAtomically(const std::string& path, Write&& write) {
   }
 }
 
-int run(const RunOptions& o) {
+int run(const RunOptions& options) {
+  for (const auto& [flag, value] : {std::pair{"--robot", options.robot},
+                                    {"--map", options.map},
+                                    {"--motion", options.motion},
+                                    {"--out", options.out}})
+    if (value.empty()) throw Error(std::string("missing ") + flag);
+  const MappingFile file = loadMapping(options.map);
+  RunOptions o = options;  // the mapping file's offline defaults, then the flags on top
+  o.offline.contacts = o.offline.contacts || file.offline.contacts;
+  o.offline.balance = o.offline.balance || file.offline.balance;
+  o.offline.basePosition = o.offline.basePosition || file.offline.basePosition;
+  if (!(o.offline.smooth > 0)) o.offline.smooth = file.offline.smooth;
   if (std::isfinite(o.offline.maxJump) && !(o.offline.smooth > 0))
     throw Error("--max-jump is the smoothing filter's spike rejection: give --smooth too");
-  for (const auto& [flag, value] :
-       {std::pair{"--robot", o.robot}, {"--map", o.map}, {"--motion", o.motion}, {"--out", o.out}})
-    if (value.empty()) throw Error(std::string("missing ") + flag);
-  const MappingFile file = loadMapping(o.map);
   const Model model = loadUrdf(o.robot, file.floatingBase ? Base::Floating : Base::Fixed);
   const Motion motion = loadMotion(o.motion);
   const LinkMap map = resolveMapping(file, model, motion);

@@ -26,6 +26,9 @@
 //   feet:                          # balance and contacts (retarget run --balance --contacts)
 //     left:  {frame: l_sole, size: [0.12, 0.06]}         # sole frame, length × width (m)
 //     right: {frame: r_foot, size: [0.2, 0.1], offset: [0.04, 0, -0.08], human: RightFoot}
+//   offline: {contacts: true, balance: true, base_position: true, smooth: 0.05}
+//                                  # what `retarget run` turns on for this robot unasked
+//                                  # (its flags add to these; all off by default)
 //   robot_forward: [-1, 0, 0]      # the base link's forward axis (default +x, as REP 103 has it;
 //                                  # iCub's root_link faces −x); calibration turns the person to
 //                                  # face the same way
@@ -90,6 +93,13 @@ struct MappingFile {
   };
   std::vector<Foot> feet;
   bool removeTurning = true;  // fixed base only
+  /// What `retarget run` turns on for this robot without being asked (`offline: {contacts,
+  /// balance, base_position, smooth}`); the command's flags add to it.
+  struct OfflineDefaults {
+    bool contacts = false, balance = false, basePosition = false;
+    double smooth = 0;  // s; 0: off
+  };
+  OfflineDefaults offline;
 };
 
 namespace detail {
@@ -198,7 +208,7 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
     throw Error(file + ": a mapping file is a YAML mapping (floating_base, links, ...)");
   y.onlyKeys(root,
              {"floating_base", "base", "links", "calibration", "joints", "joint_velocity_limit",
-              "regularization", "robot_forward", "remove_turning", "feet"},
+              "regularization", "robot_forward", "remove_turning", "feet", "offline"},
              "mapping");
   MappingFile m;
   m.source = file;
@@ -347,6 +357,20 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
   if (root["regularization"]) {
     m.regularization = y.number(root["regularization"], "regularization");
     if (!(*m.regularization > 0)) y.fail(root["regularization"], "'regularization' must be > 0");
+  }
+  if (const YAML::Node o = root["offline"]) {
+    if (!o.IsMap()) y.fail(o, "'offline' must be a mapping (contacts, balance, ...)");
+    y.onlyKeys(o, {"contacts", "balance", "base_position", "smooth"}, "offline");
+    if (o["contacts"]) m.offline.contacts = y.boolean(o["contacts"], "contacts");
+    if (o["balance"]) m.offline.balance = y.boolean(o["balance"], "balance");
+    if (o["base_position"]) m.offline.basePosition = y.boolean(o["base_position"], "base_position");
+    if (o["smooth"]) {
+      m.offline.smooth = y.number(o["smooth"], "smooth");
+      if (!(m.offline.smooth >= 0) || !std::isfinite(m.offline.smooth))
+        y.fail(o["smooth"], "'smooth' must be a finite number of seconds >= 0");
+    }
+    if ((m.offline.contacts || m.offline.balance) && !root["feet"])
+      y.fail(o, "'offline' turns on contacts or balance: the file needs 'feet'");
   }
   return m;
 }
