@@ -353,9 +353,16 @@ TEST_CASE("Foot contact: an impossible correction holds the feet still", "[balan
   const Vector3 rightStart = updateFramePlacement(model, data, right).p;
   double slip = 0, moved = 0;
   const Eigen::VectorXd start = rt.jointPositions();
-  for (int k = 0; k < 50; ++k) {
-    rt.setTargets(wander.next(0.8));
-    CHECK(rt.step(0.01) == Status::ConstraintsInfeasible);
+  std::vector<HumanFrame> frames;
+  for (int k = 0; k < 50; ++k) frames.push_back(wander.next(0.8));
+  long allocations = 0;  // the relaxation path is part of step(): it allocates nothing either
+  test::AllocationCounter counter;
+  for (const HumanFrame& f : frames) {
+    const long before = static_cast<long>(counter.count());
+    rt.setTargets(f);
+    const Status status = rt.step(0.01);
+    allocations += static_cast<long>(counter.count()) - before;
+    CHECK(status == Status::ConstraintsInfeasible);
     CHECK((rt.relaxedConstraints() & (1u << 2)) != 0);  // FootContact, the third constraint
     forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
     slip = std::max(slip, (updateFramePlacement(model, data, right).p - rightStart).norm());
@@ -365,6 +372,7 @@ TEST_CASE("Foot contact: an impossible correction holds the feet still", "[balan
               slip, moved);
   CHECK(slip < 1e-9);
   CHECK(moved > 0.01);  // the arms still follow their targets
+  CHECK(allocations == 0);
 }
 
 // Guards the safe answer to an iteration limit: an unfinished iterate is not integrated (a free
