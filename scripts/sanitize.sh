@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (leaks included),
 # built with clang in build-sanitize/ (Debug, -O1) together with the libFuzzer targets, then
-# the bounded fuzzing (scripts/fuzz.sh, FUZZ_SECONDS per target, default 60).
+# the bounded fuzzing (scripts/fuzz.sh, FUZZ_SECONDS per target, default 60). The compile-only
+# checks (headers on their own, the install consumer, compile failures) run in the main build
+# only.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/setup.sh" clang libclang-rt-14-dev
@@ -9,7 +11,8 @@ flags="-O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize
 cmake -S "$root" -B "$root/build-sanitize" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DRETARGET_BUILD_BENCHMARKS=OFF -DRETARGET_BUILD_FUZZERS=ON >/dev/null
+  -DRETARGET_BUILD_BENCHMARKS=OFF -DRETARGET_BUILD_FUZZERS=ON \
+  -DRETARGET_PACKAGING_CHECKS=OFF >/dev/null
 cmake --build "$root/build-sanitize" -j "$(nproc)"
 cd "$root/build-sanitize"
 # The fault stream runs 10⁵ steps here (10⁶ in the normal build): the sanitizers cost ~20×.

@@ -30,6 +30,11 @@ target_compile_definitions(retarget_tests PRIVATE
 include(Catch)
 catch_discover_tests(retarget_tests)
 
+# Build and packaging checks (every header on its own, find_package from an install, a
+# compile-time rejection): compile-only properties, skipped by the sanitizer build, which
+# would only repeat them more slowly.
+option(RETARGET_PACKAGING_CHECKS "Header, install and compile-failure checks" ON)
+if(RETARGET_PACKAGING_CHECKS)
 # Every public header compiles on its own (one translation unit each, built with `all`).
 file(GLOB_RECURSE public_headers RELATIVE ${PROJECT_SOURCE_DIR}/include
   CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/retarget/*.hpp)
@@ -61,6 +66,7 @@ add_test(NAME compile_fail.rows_without_inequalities
   COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target retarget_compile_fail_rows)
 set_tests_properties(compile_fail.rows_without_inequalities PROPERTIES
   PASS_REGULAR_EXPRESSION "this QP backend ignores general rows")
+endif()
 
 # The command: the demo runs end to end; bad input exits non-zero with a one-line reason.
 if(TARGET retarget_cli)
