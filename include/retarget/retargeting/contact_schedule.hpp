@@ -14,12 +14,14 @@
 //    lift-off is due within the preview stops counting for the CoM at once, so that the weight
 //    moves while both feet are down and the lift-off is usually not delayed at all.
 // The last foot on the ground stays there until another touches down (however long), and
-// always counts for the CoM (there is nowhere else to move it).
+// always counts for the CoM (there is nowhere else to move it). A foot in contact that is not
+// on the ground yet (put down in the air: FootContact is bringing it down) is landing: it
+// neither supports the CoM nor lets another foot lift until it is down.
 //
 // Outputs: contact(i) for FootContact::setStance, support(i) for
-// CenterOfMassSupport::setStance. Pair with CenterOfMassSupport::setReturnSpeed, so that the
-// CoM moves over at a bounded speed instead of in one step. update() is noexcept and
-// allocates nothing.
+// CenterOfMassSupport::setStance, onGround(i) for CenterOfMassSupport::setContact. Pair with
+// CenterOfMassSupport::setReturnSpeed, so that the CoM moves over at a bounded speed instead of in
+// one step. update() is noexcept and allocates nothing.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -35,8 +37,8 @@ namespace retarget {
 
 struct ContactScheduleOptions {
   double clearance = 0.005;  // m: how far inside the remaining support the CoM must be to lift
-  double maxHold =
-      1.0;  // s: a lift-off waits at most this long for the weight (not the last foot's)
+  // s: a lift-off waits at most this long for the weight (the last foot's waits however long)
+  double maxHold = 1.0;
 };
 
 class ContactSchedule {
