@@ -239,6 +239,17 @@ void measure(const Model& model, Data& data, const Pose& base, const Eigen::Vect
   out.tilt = std::max(out.tilt, std::acos(std::min(1.0, sole.R(2, 2))));
 }
 
+/// Initialises on the standing targets, one step puts both feet on the ground, then the left
+/// foot is set to swing; returns the contact constraint.
+FootContact& standThenLiftLeft(Grounded& rt, const Wander& wander) {
+  rt.initialize(wander.still);
+  rt.setTargets(wander.still);
+  rt.step(0.01);
+  FootContact& contact = rt.constraint<FootContact>();
+  contact.setStance(0, false);
+  return contact;
+}
+
 }  // namespace
 
 TEST_CASE("Foot contact: stance feet stay put, flat on the ground", "[balance]") {
@@ -283,11 +294,7 @@ TEST_CASE("Foot contact: a swing foot does not sink; touchdown flattens it", "[b
   const LinkMap map = test::selfMap(model);
   Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));
   Wander wander(model, map);
-  rt.initialize(wander.still);
-  rt.setTargets(wander.still);
-  rt.step(0.01);
-  FootContact& contact = rt.constraint<FootContact>();
-  contact.setStance(0, false);  // lift the left foot ...
+  FootContact& contact = standThenLiftLeft(rt, wander);  // lift the left foot ...
   Data data(model);
   const int left = model.frameIndex("l_sole");
   Soles swing;
@@ -329,11 +336,7 @@ TEST_CASE("Foot contact: an impossible correction holds the feet still", "[balan
   const LinkMap map = test::selfMap(model);
   Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));
   Wander wander(model, map);
-  rt.initialize(wander.still);
-  rt.setTargets(wander.still);
-  rt.step(0.01);
-  FootContact& contact = rt.constraint<FootContact>();
-  contact.setStance(0, false);
+  FootContact& contact = standThenLiftLeft(rt, wander);
   for (int k = 0; k < 100; ++k) {
     rt.setTargets(wander.next(0.8));
     REQUIRE(rt.step(0.01) == Status::Ok);

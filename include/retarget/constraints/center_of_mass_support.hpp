@@ -107,25 +107,33 @@ class CenterOfMassSupport {
     if (feet_.empty()) return;
     p.A.middleRows(firstRow, kRows).setZero();
     p.b.segment(firstRow, kRows).setZero();
-    // Corners of the stance soles in the ground plane, then those of the contact-only soles.
-    std::array<Eigen::Vector2d, 4 * kMaxFeet> corners;
-    int n = 0, contactOnly = 0;
-    for (const Foot& foot : feet_)
-      if (foot.stance) addCorners(c, foot, corners, n);
-    hullSize_ = convexHull(corners.data(), n, hull_.data());
+    // The corners of each sole on the ground (in the ground plane, each pose computed once);
+    // the support is the hull of the stance soles', the feet on the ground that of all.
+    std::array<std::array<Eigen::Vector2d, 4>, kMaxFeet> soleCorners;
+    for (std::size_t f = 0; f < feet_.size(); ++f) {
+      if (!feet_[f].stance && !feet_[f].contact) continue;
+      const Pose sole = feet_[f].sole.pose(c.model, c.data);
+      for (int k = 0; k < 4; ++k)
+        soleCorners[f][static_cast<std::size_t>(k)] = feet_[f].sole.corner(sole, k).head<2>();
+    }
+    std::array<Eigen::Vector2d, 4 * kMaxFeet> points;
+    const auto gather = [&](bool contactToo) {
+      int n = 0;
+      for (std::size_t f = 0; f < feet_.size(); ++f)
+        if (feet_[f].stance || (contactToo && feet_[f].contact))
+          for (const Eigen::Vector2d& q : soleCorners[f]) points[static_cast<std::size_t>(n++)] = q;
+      return n;
+    };
+    const int stanceCorners = gather(false);
+    hullSize_ = convexHull(points.data(), stanceCorners, hull_.data());
     if (hullSize_ < 3) return;  // no support (in flight): nothing to keep the CoM over
     const Vector3 com = centerOfMass(c.model, c.data);
     centerOfMassJacobian(c.model, c.data, jacobian_);
     writeRows(c, p, firstRow, hull_.data(), hullSize_, com);
-    n = 0;
-    for (const Foot& foot : feet_)
-      if (foot.stance || foot.contact) {
-        addCorners(c, foot, corners, n);
-        contactOnly += !foot.stance;
-      }
-    if (contactOnly == 0) return;  // the same hull
+    const int groundCorners = gather(true);
+    if (groundCorners == stanceCorners) return;  // no contact-only foot: the same hull
     std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> outer;
-    const int size = convexHull(corners.data(), n, outer.data());
+    const int size = convexHull(points.data(), groundCorners, outer.data());
     writeRows(c, p, firstRow + kMaxEdges, outer.data(), size, com);
   }
 
@@ -134,13 +142,6 @@ class CenterOfMassSupport {
     Sole sole;
     bool stance, contact = false;
   };
-
-  void addCorners(const ConstraintContext& c, const Foot& foot,
-                  std::array<Eigen::Vector2d, 4 * kMaxFeet>& corners, int& n) const noexcept {
-    const Pose sole = foot.sole.pose(c.model, c.data);
-    for (int k = 0; k < 4; ++k)
-      corners[static_cast<std::size_t>(n++)] = foot.sole.corner(sole, k).head<2>();
-  }
 
   /// One row per hull edge: n·J_com,xy ν ≤ max((d − margin − n·c)/dt, −v).
   void writeRows(const ConstraintContext& c, QpProblem& p, int firstRow,

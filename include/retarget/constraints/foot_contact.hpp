@@ -104,10 +104,8 @@ class FootContact {
         }
         // While a foot that touched down tilted is turned flat, its centre is held as high as
         // keeps its lowest corner on the ground (not in it); flat, that height is 0.
-        double lowest = 0.0;
-        for (int k = 0; k < 4; ++k) lowest = std::min(lowest, foot.sole.cornerOffset(sole, k).z());
         Vector3 target = foot.anchor.p;
-        target.z() = -lowest;
+        target.z() = std::max(0.0, sole.p.z() - foot.sole.lowestCorner(sole));
         Eigen::Matrix<double, 6, 1> y;
         y.head<3>() = K * (target - sole.p);
         y.tail<3>() = K * log(foot.anchor.R * sole.R.transpose());

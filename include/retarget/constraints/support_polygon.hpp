@@ -43,6 +43,12 @@ struct Sole {
     return pose.R * Vector3((c & 1 ? 0.5 : -0.5) * length, (c & 2 ? 0.5 : -0.5) * width, 0.0);
   }
   Vector3 corner(const Pose& pose, int c) const { return pose.p + cornerOffset(pose, c); }
+  /// Height (world z) of the sole's lowest corner at `pose`.
+  double lowestCorner(const Pose& pose) const {
+    double lowest = corner(pose, 0).z();
+    for (int c = 1; c < 4; ++c) lowest = std::min(lowest, corner(pose, c).z());
+    return lowest;
+  }
 };
 
 /// Convex hull of points[0, n) by Andrew's monotone chain: the vertices counter-clockwise, no

@@ -180,10 +180,8 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   if (feet > 0 && model.floatingBase()) {
     forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
     double lowest = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < feet; ++i)
-      for (int c = 0; c < 4; ++c)
-        lowest = std::min(
-            lowest, soles[std::size_t(i)].corner(soles[std::size_t(i)].pose(model, data), c).z());
+    for (const Sole& sole : soles)
+      lowest = std::min(lowest, sole.lowestCorner(sole.pose(model, data)));
     Pose base = rt.basePose();
     base.p.z() -= lowest;
     rt.setConfiguration(base, rt.jointPositions());
@@ -264,13 +262,9 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
         for (int i = 0; i < feet; ++i) {
           const Sole& foot = soles[std::size_t(i)];
           const Pose sole = foot.pose(model, data);
-          double lowest = std::numeric_limits<double>::infinity();
-          for (int c = 0; c < 4; ++c) {
-            const Vector3 corner = foot.corner(sole, c);
-            soleCorners[std::size_t(i)][std::size_t(c)] = corner.head<2>();
-            lowest = std::min(lowest, corner.z());
-          }
-          grounded[std::size_t(i)] = lowest < kGrounded;
+          for (int c = 0; c < 4; ++c)
+            soleCorners[std::size_t(i)][std::size_t(c)] = foot.corner(sole, c).head<2>();
+          grounded[std::size_t(i)] = foot.lowestCorner(sole) < kGrounded;
         }
         schedule.update(person[k].data(), liftingSoon[k].data(), com.head<2>(), soleCorners.data(),
                         interval, grounded.data());
@@ -331,8 +325,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       for (int i = 0; i < feet; ++i) {
         const Sole& foot = soles[std::size_t(i)];
         const Pose sole = foot.pose(model, data);
-        for (int c = 0; c < 4; ++c)
-          sum.worstPenetration = std::max(sum.worstPenetration, -foot.corner(sole, c).z());
+        sum.worstPenetration = std::max(sum.worstPenetration, -foot.lowestCorner(sole));
         const bool stance = k > 0 ? stanceAt(k, i) : true;
         if (stance) {
           if (!wasStance[std::size_t(i)]) touchdown[std::size_t(i)] = sole.p;

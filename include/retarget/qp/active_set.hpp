@@ -114,8 +114,7 @@ class ActiveSet {
   Options options;
 
  private:
-  // Views of the factors: L (H_FF = L Lᵀ) and R (W = Q R).
-  auto lower() { return L_.topLeftCorner(nF_, nF_).triangularView<Eigen::Lower>(); }
+  // View of the factor R (W = Q R); L (H_FF = L Lᵀ) has its own solves below.
   auto upperR() { return R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>(); }
 
   // ---------------------------------------------------------------- set-up and entry
@@ -470,12 +469,12 @@ class ActiveSet {
     return r < p_ ? p.C(r, i) : p.A(r - p_, i);
   }
 
-  /// L Lᵀ = H_FF, factored in place in L's storage.
-  /// By columns (left-looking: column j takes one axpy per earlier column k with L(j, k) ≠ 0),
-  /// on contiguous memory. Exact zeros are skipped: the free variables are taken in decreasing
-  /// index order, which for a retargeting problem (columns numbered root first) is leaves
-  /// first, and then H_FF, whose pattern is the tree's (a joint couples with its ancestors and
-  /// descendants only), factors without fill-in — most L(j, k) are exactly zero.
+  /// L Lᵀ = H_FF, factored in place in L's storage, by columns (left-looking: column j takes one
+  /// axpy per earlier column k with L(j, k) ≠ 0), on contiguous memory. Exact zeros are skipped:
+  /// the free variables are taken in decreasing index order, which for a retargeting problem
+  /// (columns numbered root first) is leaves first, and then H_FF, whose pattern is the tree's (a
+  /// joint couples with its ancestors and descendants only), factors without fill-in — most L(j, k)
+  /// are exactly zero.
   bool factorFree(const QpProblem& p) {
     const int n = nF_;
     for (int c = 0; c < n; ++c) {

@@ -77,8 +77,9 @@ class ContactSchedule {
       // last foot on the ground waits for another to touch down (a robot does not fly: the
       // person's flight phases, a jump or what a fast push-off looks like in the data, are
       // bridged on that foot).
-      const bool others = anyOtherContact(i);
-      const double clearance = others ? clearanceWithout(i, com, soles) : 0.0;
+      const bool others = anyOtherOnGround(i);
+      const double clearance =
+          others ? clearanceInside([&](int j) { return j != i && onGround(j); }, com, soles) : 0.0;
       if (others && (clearance >= options_.clearance || holding_[k] >= options_.maxHold)) {
         if (clearance < options_.clearance) ++forcedLiftOffs_;
         contact_[k] = false;
@@ -107,7 +108,7 @@ class ContactSchedule {
       double bestClearance = -std::numeric_limits<double>::infinity();
       for (int i = 0; i < feet_; ++i) {
         if (!onGround(i)) continue;
-        const double c = clearanceOver(i, com, soles);
+        const double c = clearanceInside([i](int j) { return j == i; }, com, soles);
         if (best < 0 || c > bestClearance) {
           best = i;
           bestClearance = c;
@@ -131,27 +132,20 @@ class ContactSchedule {
   double longestHold() const { return longestHold_; }
 
  private:
-  bool anyOtherContact(int foot) const {
+  bool anyOtherOnGround(int foot) const {
     for (int j = 0; j < feet_; ++j)
       if (j != foot && onGround(j)) return true;
     return false;
   }
 
-  /// The CoM's clearance inside the sole of `foot`.
-  static double clearanceOver(int foot, const Eigen::Vector2d& com, const Corners* soles) {
-    std::array<Eigen::Vector2d, 4> points = soles[foot];
-    std::array<Eigen::Vector2d, 5> hull;
-    const int size = convexHull(points.data(), 4, hull.data());
-    return hullClearance(hull.data(), size, com);
-  }
-
-  /// The CoM's clearance inside the hull of the feet on the ground other than `foot`.
-  double clearanceWithout(int foot, const Eigen::Vector2d& com, const Corners* soles) const {
+  /// The CoM's clearance inside the hull of the soles `include(j)` selects.
+  template <class Include>
+  double clearanceInside(Include include, const Eigen::Vector2d& com, const Corners* soles) const {
     std::array<Eigen::Vector2d, 4 * kMaxFeet> points;
     std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> hull;
     int n = 0;
     for (int j = 0; j < feet_; ++j)
-      if (j != foot && onGround(j))
+      if (include(j))
         for (const Eigen::Vector2d& c : soles[j]) points[static_cast<std::size_t>(n++)] = c;
     const int size = convexHull(points.data(), n, hull.data());
     return hullClearance(hull.data(), size, com);

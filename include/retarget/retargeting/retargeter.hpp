@@ -756,15 +756,13 @@ class Retargeter {
     problem_.lower.setConstant(-std::numeric_limits<double>::infinity());
     problem_.upper.setConstant(std::numeric_limits<double>::infinity());
     const ConstraintContext context{model_, data_, base_, s_, dt};
-    int row = 0, equality = 0;
+    int k = 0;
     const auto applyOne = [&](auto& c) {
-      if constexpr (WritesEqualityRows<std::remove_cvref_t<decltype(c)>>) {
-        c.apply(context, problem_, row, equality);
-        equality += c.equalityRows();
-      } else {
-        c.apply(context, problem_, row);
-      }
-      row += c.rows();
+      const RowBlock& block = rowBlocks_[k++];
+      if constexpr (WritesEqualityRows<std::remove_cvref_t<decltype(c)>>)
+        c.apply(context, problem_, block.first, block.equalityFirst);
+      else
+        c.apply(context, problem_, block.first);
     };
     std::apply([&](auto&... c) { (applyOne(c), ...); }, constraints_);
   }
