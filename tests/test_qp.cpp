@@ -275,6 +275,35 @@ TEST_CASE("ActiveSet and DampedLeastSquares: bad input gets a status and a safe 
   CHECK(dls.solve(nan, s) == QpStatus::NonFiniteInput);
   CHECK(s.x.allFinite());
 
+  // ActiveSet checks H only when a solve fails or its result is not finite (the residual H x
+  // covers all of H). Guard that argument: a NaN or ±∞ in any single entry of H — free or fixed
+  // block, a variable fixed at exactly 0 (∞ · 0), one triangle only, cold or warm — is reported.
+  {
+    QpProblem base(5, 1, 0);
+    base.H.setIdentity();
+    base.H(0, 1) = base.H(1, 0) = 0.3;
+    base.g << 1, -2, 3, 0.5, -1;
+    base.lower << -10, -10, 0, -0.1, -10;  // x_2 fixed at exactly 0, x_3 on its lower bound
+    base.upper << 10, 10, 0, 10, 10;
+    base.A << 1, 1, 0, 0, 1;
+    base.b << 5;
+    ActiveSet warm(5, 1, 0), cold(5, 1, 0);
+    QpSolution out(5, 1, 0);
+    for (const double bad : {std::nan(""), std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity()})
+      for (int i = 0; i < 5; ++i)
+        for (int j = 0; j < 5; ++j) {
+          CAPTURE(bad, i, j);
+          REQUIRE(warm.solve(base, out) == QpStatus::Optimal);
+          QpProblem broken = base;
+          broken.H(i, j) = bad;
+          CHECK(warm.solve(broken, out) == QpStatus::NonFiniteInput);
+          CHECK(out.x.allFinite());
+          cold.resetWarmStart();
+          CHECK(cold.solve(broken, out) == QpStatus::NonFiniteInput);
+        }
+  }
+
   QpProblem crossed = p;
   crossed.lower[0] = 1;
   crossed.upper[0] = 0;

@@ -8,6 +8,7 @@
 //   QuaternionError  2·vec(q) of the error quaternion in the w ≥ 0 hemisphere; |E| = 2 sin(θ/2),
 //                    monotone up to π and cheaper than the log.
 
+#include <cmath>
 #include <concepts>
 
 #include "retarget/lie/so3.hpp"
@@ -28,8 +29,25 @@ struct SkewVee {
 static_assert(RotationError<SkewVee>);
 
 struct LogMap {
+  /// log(R* Rᵀ). Below a quarter turn (cos θ > 0), from the skew part alone: vee(sk(R* Rᵀ)) =
+  /// sin θ · u, so E = (θ / sin θ) · vee(sk) with θ = asin(sin θ); for a well-tracked link
+  /// (sin θ < 0.01) the ratio asin(x)/x is its series, exact to round-off, and no atan2 or
+  /// square root is taken (the 15 log maps of a tick were 20 % of an iCub step through the
+  /// quaternion). From a quarter turn on, through the quaternion, accurate up to π.
   static Vector3 error(const Matrix3& desired, const Matrix3& current) {
-    return log(desired * current.transpose());
+    const Matrix3 m = desired * current.transpose();
+    const double cosine = 0.5 * (m.trace() - 1.0);
+    if (!(cosine > 0.0)) return log(m);
+    const Vector3 s = vee(m);  // sin θ · u
+    const double x2 = s.squaredNorm();
+    if (x2 < 1e-4) {
+      // asin(x)/x = 1 + x²/6 + 3x⁴/40 + 5x⁶/112 + 35x⁸/1152 + …; the first term left out is
+      // below 3.1e-18 here, under round-off.
+      const double ratio = 1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0)));
+      return ratio * s;
+    }
+    const double x = std::sqrt(x2);
+    return (std::atan2(x, cosine) / x) * s;
   }
 };
 static_assert(RotationError<LogMap>);

@@ -90,6 +90,7 @@ class ActiveSet {
     state_.assign(static_cast<std::size_t>(n_), BoundState::Free);
     inE_.assign(static_cast<std::size_t>(m_), 0);
     invNorm_.setZero(m_);
+    invDiagonal_.setZero(n_);
     warmState_.assign(static_cast<std::size_t>(n_), BoundState::Free);
     warmRow_.assign(static_cast<std::size_t>(m_), 0);
     haveWarm_ = false;
@@ -150,11 +151,13 @@ class ActiveSet {
       start(p, /*warm=*/false, /*ignoreRows=*/true);
       const QpStatus boundsOnly = iterate(p, /*ignoreRows=*/true);
       if (boundsOnly == QpStatus::NotPositiveDefinite) return fail(p, s, boundsOnly);
+      if (!resultFinite() && !hessianFinite(p)) return fail(p, s, QpStatus::NonFiniteInput);
       writeSolution(p, s, /*clamp=*/boundsOnly != QpStatus::Optimal);
       haveWarm_ = false;
       return QpStatus::Infeasible;
     }
     if (status == QpStatus::NotPositiveDefinite) return fail(p, s, status);
+    if (!resultFinite() && !hessianFinite(p)) return fail(p, s, QpStatus::NonFiniteInput);
     writeSolution(p, s, /*clamp=*/status != QpStatus::Optimal);
     if (status == QpStatus::Optimal) {
       warmState_ = state_;
@@ -168,9 +171,15 @@ class ActiveSet {
 
   /// A sum is finite exactly when every term is finite (NaN and ±∞ propagate), short of
   /// overflow, which is reported too; one vectorised pass per matrix instead of a test per entry.
+  static bool finiteSum(const Eigen::MatrixXd& m) { return std::isfinite(m.sum()); }
+  static bool finiteSum(const Eigen::VectorXd& v) { return std::isfinite(v.sum()); }
+
+  /// Everything but H, checked before solving. H (the largest input, n² entries) is checked
+  /// only when the solve fails or its result is not finite: every solve forms H x over all of H
+  /// (the stationarity residual) with a finite x, and a NaN or ±∞ entry anywhere in H makes that
+  /// product non-finite (∞ · 0 is NaN too), so a finite result and residual prove H finite.
   bool inputsFinite(const QpProblem& p) const {
-    const auto finiteSum = [](const auto& m) { return std::isfinite(m.sum()); };
-    return finiteSum(p.H) && finiteSum(p.g) && !p.lower.hasNaN() && !p.upper.hasNaN() &&
+    return finiteSum(p.g) && !p.lower.hasNaN() && !p.upper.hasNaN() &&
            (p.lower.array() < std::numeric_limits<double>::infinity()).all() &&
            (p.upper.array() > -std::numeric_limits<double>::infinity()).all() && finiteSum(p.A) &&
            finiteSum(p.b) && finiteSum(p.C) && finiteSum(p.d);
@@ -403,6 +412,9 @@ class ActiveSet {
         return mayRefine && multiplier == 0.0 ? StepResult::NeedsRefinement
                                               : StepResult::Infeasible;
       const bool full = t2 <= t1;
+      // Neither a full step nor a blocking constraint: t2 is NaN, which only non-finite data
+      // (H is not checked before solving) produces; a numerical failure, reported as such.
+      if (!full && blockRow < 0 && blockVar < 0) return StepResult::NotPositiveDefinite;
       const double t = full ? t2 : t1;
       // Move.
       for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] += t * z_[k];
@@ -442,22 +454,29 @@ class ActiveSet {
   template <class Vector>
   void solveLower(Vector&& x) const noexcept {
     const int n = static_cast<int>(x.size());
+    double* xs = x.data();
     for (int j = 0; j < n; ++j) {
-      const double xj = x[j] / L_(j, j);
-      x[j] = xj;
-      const int below = n - j - 1;
-      if (below > 0 && xj != 0.0) x.tail(below) -= xj * L_.col(j).segment(j + 1, below);
+      const double xj = xs[j] * invDiagonal_[j];
+      xs[j] = xj;
+      if (xj == 0.0) continue;
+      const double* column = L_.col(j).data();
+      for (int i = j + 1; i < n; ++i) xs[i] -= xj * column[i];
     }
   }
-  /// x ← L⁻ᵀ x.
+  /// x ← L⁻ᵀ x, by rows of L: x_j is final once the rows below it are applied, and row j then
+  /// updates every x_i, i < j, independently. The column form (one dot product per x_j) waits
+  /// on each dot product's horizontal sum in turn, measured twice as slow as the forward solve.
   template <class Vector>
   void solveLowerTransposed(Vector&& x) const noexcept {
     const int n = static_cast<int>(x.size());
+    const Eigen::Index stride = L_.outerStride();
+    double* xs = x.data();
     for (int j = n - 1; j >= 0; --j) {
-      const int below = n - j - 1;
-      double xj = x[j];
-      if (below > 0) xj -= L_.col(j).segment(j + 1, below).dot(x.tail(below));
-      x[j] = xj / L_(j, j);
+      const double xj = xs[j] * invDiagonal_[j];
+      xs[j] = xj;
+      if (xj == 0.0) continue;
+      const double* row = L_.data() + j;  // L(j, i) = row[i · stride]
+      for (int i = 0; i < j; ++i) xs[i] -= row[i * stride] * xj;
     }
   }
 
@@ -475,6 +494,9 @@ class ActiveSet {
   /// (columns numbered root first) is leaves first, and then H_FF, whose pattern is the tree's (a
   /// joint couples with its ancestors and descendants only), factors without fill-in — most L(j, k)
   /// are exactly zero.
+  /// The columns are kept unscaled while factoring (U(:, k) = d_k L(:, k), so that
+  /// L(j, k) L(i, k) = U(j, k) U(i, k) / d_k²) and scaled in a last pass: the next column then
+  /// waits on one division per column instead of a square root, a division and the scaling.
   bool factorFree(const QpProblem& p) {
     const int n = nF_;
     for (int c = 0; c < n; ++c) {
@@ -483,6 +505,7 @@ class ActiveSet {
       for (int a = c; a < n; ++a) l[a] = h[freeIdx_[a]];
     }
     int* nonzero = nonzero_.data();
+    double* inverseSquare = invDiagonal_.data();  // 1 / d_k² while factoring
     for (int j = 0; j < n; ++j) {
       double* cj = L_.col(j).data();
       int count = 0;
@@ -491,20 +514,27 @@ class ActiveSet {
       // Two columns per pass: half the loads and stores of column j.
       int t = 0;
       for (; t + 1 < count; t += 2) {
-        const double* c0 = L_.col(nonzero[t]).data();
-        const double* c1 = L_.col(nonzero[t + 1]).data();
-        const double l0 = c0[j], l1 = c1[j];
+        const int k0 = nonzero[t], k1 = nonzero[t + 1];
+        const double* c0 = L_.col(k0).data();
+        const double* c1 = L_.col(k1).data();
+        const double l0 = c0[j] * inverseSquare[k0], l1 = c1[j] * inverseSquare[k1];
         for (int i = j; i < n; ++i) cj[i] -= l0 * c0[i] + l1 * c1[i];
       }
       if (t < count) {
-        const double* c0 = L_.col(nonzero[t]).data();
-        const double l0 = c0[j];
+        const int k0 = nonzero[t];
+        const double* c0 = L_.col(k0).data();
+        const double l0 = c0[j] * inverseSquare[k0];
         for (int i = j; i < n; ++i) cj[i] -= l0 * c0[i];
       }
       const double d2 = cj[j];
       if (!(d2 > 0.0) || !std::isfinite(d2)) return false;
-      const double d = std::sqrt(d2), inverse = 1.0 / d;
-      cj[j] = d;
+      inverseSquare[j] = 1.0 / d2;
+    }
+    for (int j = 0; j < n; ++j) {
+      double* cj = L_.col(j).data();
+      const double inverse = std::sqrt(inverseSquare[j]);
+      cj[j] *= inverse;  // d_j² / d_j
+      invDiagonal_[j] = inverse;
       for (int i = j + 1; i < n; ++i) cj[i] *= inverse;
     }
     return true;
@@ -592,15 +622,29 @@ class ActiveSet {
     for (int r = k + 1; r < n; ++r) tmp_[r - k - 1] = L_(r, k);
     for (int c = 0; c < k; ++c)
       for (int r = k; r + 1 < n; ++r) L_(r, c) = L_(r + 1, c);
-    for (int c = k; c + 1 < n; ++c)
+    for (int c = k; c + 1 < n; ++c) {
       for (int r = c; r + 1 < n; ++r) L_(r, c) = L_(r + 1, c + 1);
+      invDiagonal_[c] = invDiagonal_[c + 1];
+    }
+    // The update vector is the removed column, nonzero on the variable's ancestors only (leaves
+    // first), and each rotation fills it with the structure of column j, again ancestors: a zero
+    // entry is an identity rotation (cs = 1, sn = 0), skipped, so the update walks the path to
+    // the root instead of the whole trailing block. sqrt instead of hypot: the entries are
+    // square roots of finite H entries, far from overflow, and hypot's care costs 20–40 ns.
     for (int j = k; j + 1 < n; ++j) {
-      const double a = tmp_[j - k], ljj = L_(j, j);
-      const double rr = std::hypot(ljj, a), cs = rr / ljj, sn = a / ljj;
+      const double a = tmp_[j - k];
+      if (a == 0.0) continue;
+      const double ljj = L_(j, j);
+      const double rr = std::sqrt(ljj * ljj + a * a), inverse = 1.0 / ljj;
+      const double cs = rr * inverse, sn = a * inverse, csInverse = ljj / rr;
       L_(j, j) = rr;
+      invDiagonal_[j] = 1.0 / rr;
+      double* lj = L_.col(j).data();
+      double* t = tmp_.data();  // t[r - k] pairs with row r
       for (int r = j + 1; r + 1 < n; ++r) {
-        L_(r, j) = (L_(r, j) + sn * tmp_[r - k]) / cs;
-        tmp_[r - k] = cs * tmp_[r - k] - sn * L_(r, j);
+        const double l = (lj[r] + sn * t[r - k]) * csInverse;
+        lj[r] = l;
+        t[r - k] = cs * t[r - k] - sn * l;
       }
     }
     for (int t = k; t + 1 < n; ++t) {
@@ -625,6 +669,7 @@ class ActiveSet {
     const double d = std::sqrt(d2);
     L_.row(k).head(k) = tmp_.head(k).transpose();
     L_(k, k) = d;
+    invDiagonal_[k] = 1.0 / d;
     freeIdx_[k] = i;
     pos_[i] = k;
     ++nF_;
@@ -765,7 +810,13 @@ class ActiveSet {
     for (int j = 0; j < m_; ++j) s.activeRows[j] = inE_[j];
   }
 
+  bool hessianFinite(const QpProblem& p) const { return finiteSum(p.H); }
+  /// x and the last stationarity residual (H x + g + A_Eᵀ λ, formed by every solve) are finite.
+  bool resultFinite() const { return std::isfinite(x_.sum()) && std::isfinite(residual_.sum()); }
+
   QpStatus fail(const QpProblem& p, QpSolution& s, QpStatus status) {
+    // A non-finite H, not checked before solving, is what any failure reports first.
+    if (status != QpStatus::NonFiniteInput && !hessianFinite(p)) status = QpStatus::NonFiniteInput;
     // A defined output for every failure: zero, clamped into the bounds where they are sane.
     s.x.setZero();
     if (status != QpStatus::InvalidBounds && status != QpStatus::NonFiniteInput)
@@ -784,6 +835,7 @@ class ActiveSet {
   int iterations_ = 0, maxIterations_ = 0;
   Eigen::MatrixXd L_, W_, Q_, R_;
   Eigen::VectorXd x_, nu_, v_, w_, z_, rho_, tmp_, u_, r_, lambda_, invNorm_;
+  Eigen::VectorXd invDiagonal_;  // 1 / L(j, j): the solves multiply instead of divide
   Eigen::VectorXd rhsA_, rhsC_, baseA_, baseC_, dx_, dl_;  // KKT solves and refinement
   Eigen::VectorXd residual_;
   bool residualCurrent_ = false;  // residual_ matches the current x_ and λ

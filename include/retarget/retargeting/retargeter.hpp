@@ -244,7 +244,8 @@ class Retargeter {
         I_R_H.allFinite() && I_omega_H.allFinite() &&
         (I_R_H.transpose() * I_R_H - Matrix3::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
         I_R_H.determinant() > 0.0;
-    return storeTarget(link, valid, I_R_H, I_omega_H);
+    return storeTarget(link, valid, valid ? Quaternion(I_R_H).normalized() : Quaternion::Identity(),
+                       I_omega_H);
   }
 
   /// Quaternion form. A quaternion whose norm is within 10 % of 1 is normalised (suits stream
@@ -253,9 +254,8 @@ class Retargeter {
     if (link < 0 || link >= linkCount()) return Status::InvalidTarget;
     const double norm = I_q_H.norm();
     const bool valid = std::isfinite(norm) && std::abs(norm - 1.0) <= 0.1 && I_omega_H.allFinite();
-    const Matrix3 R =
-        valid ? Quaternion(I_q_H.coeffs() / norm).toRotationMatrix() : Matrix3::Identity();
-    return storeTarget(link, valid, R, I_omega_H);
+    const Quaternion q = valid ? Quaternion(I_q_H.coeffs() * (1.0 / norm)) : Quaternion::Identity();
+    return storeTarget(link, valid, q, I_omega_H);
   }
 
   /// All targets from one human frame (each link reads its segment). Missing angular
@@ -274,7 +274,7 @@ class Retargeter {
         s = setTarget(i, frame.orientations[seg],
                       haveVelocities ? frame.angularVelocities[seg] : Vector3::Zero().eval());
       else
-        storeTarget(i, false, Matrix3::Identity(), Vector3::Zero());
+        storeTarget(i, false, Quaternion::Identity(), Vector3::Zero());
       if (s != Status::Ok) status = s;
     }
     const BasePositionTracking& bp = options_.basePosition;
@@ -389,7 +389,8 @@ class Retargeter {
 
   struct ResolvedLink {
     int frame = 0, body = 0, segment = 0;
-    Matrix3 body_R_frame, H_R_R;
+    Matrix3 body_R_frame;
+    Quaternion H_q_R;  // H_R_R
     double weight = 1.0, gain = kDeadbeatGain;
     int depth = 0;  // number of mapped links on bodies strictly above this link's body
   };
@@ -432,8 +433,8 @@ class Retargeter {
         if (map_.links[j].robotLink == m.robotLink)
           throw Error(entry + ": the link is already mapped by entry " + std::to_string(j));
       const Frame& f = model_.frame(frame);
-      links_.push_back(
-          {frame, f.body, m.segment, f.body_M_frame.R, orthonormalize(m.H_R_R), m.weight, m.gain});
+      links_.push_back({frame, f.body, m.segment, f.body_M_frame.R,
+                        Quaternion(m.H_R_R).normalized(), m.weight, m.gain});
     }
     std::vector<char> mapped(static_cast<std::size_t>(model_.bodyCount()), 0);
     for (const ResolvedLink& l : links_) mapped[l.body] = 1;
@@ -448,6 +449,7 @@ class Retargeter {
       throw Error(where + ": the link map's robotWorld_R_humanWorld is not a rotation matrix");
     world_R_human_ = orthonormalize(W);
     left_ = world_R_human_;
+    leftQ_ = Quaternion(left_).normalized();
     if (map_.headingLink < -1 || map_.headingLink >= linkCount())
       throw Error(where + ": headingLink " + std::to_string(map_.headingLink) +
                   " is not a link map entry");
@@ -496,7 +498,7 @@ class Retargeter {
     keepWithinLimits();
   }
 
-  Status storeTarget(int link, bool valid, const Matrix3& I_R_H,
+  Status storeTarget(int link, bool valid, const Quaternion& I_q_H,
                      const Vector3& I_omega_H) noexcept {
     const std::size_t i = static_cast<std::size_t>(link);
     if (valid != static_cast<bool>(targetValid_[i])) invalidTargets_ += valid ? -1 : 1;
@@ -505,12 +507,14 @@ class Retargeter {
     // DESIGN §2.1: I_R*_R = I_R_H · H_R_R, with the human's world turned into the robot's; ω* =
     // I_ω_H (a constant right factor keeps world ω), turned the same way.
     // A fixed base also takes the person's turning out (LinkMap::turnSegment). left_ folds
-    // turn · world_R_human (one product per frame, not per link).
-    rawR_[i] = left_ * I_R_H * links_[i].H_R_R;
+    // turn · world_R_human (one product per frame, not per link). The three factors are
+    // composed as quaternions (two products of 16 multiplications, one conversion), not matrices.
+    rawR_[i] = (leftQ_ * I_q_H * links_[i].H_q_R).toRotationMatrix();
     const double speed = I_omega_H.norm();
     const double scale =
         speed > options_.maxAngularVelocity ? options_.maxAngularVelocity / speed : 1.0;
-    omegaRaw_[i] = turn_ * (world_R_human_ * (scale * I_omega_H) - turnRate_);
+    // turn · (W ω − ω_turn) = left ω − ω_turn: the turn is about z, which it keeps.
+    omegaRaw_[i] = left_ * (scale * I_omega_H) - turnRate_;
     if (headingIsIdentity_) {
       targetR_[i] = rawR_[i];
       omegaStar_[i] = omegaRaw_[i];
@@ -532,8 +536,10 @@ class Retargeter {
     if (!std::isfinite(norm) || std::abs(norm - 1.0) > 0.1) return;
     const Vector3 x = world_R_human_ * (Quaternion(q.coeffs() / norm) * Vector3::UnitX());
     if (std::hypot(x.x(), x.y()) < 1e-3) return;
-    turn_ = axisAngle(Vector3::UnitZ(), map_.turnReferenceYaw - std::atan2(x.y(), x.x()));
-    left_ = turn_ * world_R_human_;
+    const Matrix3 turn =
+        axisAngle(Vector3::UnitZ(), map_.turnReferenceYaw - std::atan2(x.y(), x.x()));
+    left_ = turn * world_R_human_;
+    leftQ_ = Quaternion(left_).normalized();
     turnRate_.setZero();
     if (seg < static_cast<int>(frame.angularVelocities.size()) &&
         frame.angularVelocities[seg].allFinite())
@@ -827,8 +833,9 @@ class Retargeter {
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
   Matrix3 world_R_human_ = Matrix3::Identity();  // LinkMap::robotWorld_R_humanWorld
-  Matrix3 turn_ = Matrix3::Identity();           // fixed base: the person's turning, undone
-  Matrix3 left_ = Matrix3::Identity();           // turn_ · world_R_human_
+  Matrix3 left_ =
+      Matrix3::Identity();  // fixed base: the person's turning, undone, · world_R_human_
+  Quaternion leftQ_ = Quaternion::Identity();  // left_
   bool headingIsIdentity_ = true;
   Vector3 turnRate_ = Vector3::Zero();
   std::vector<Matrix3> rawR_, targetR_;  // I_R_H · H_R_R; heading_ · that
