@@ -254,7 +254,10 @@ class ActiveSet {
       computeBoundMultipliers(p);
     }
     for (int e = 0; e < q_; ++e)
-      if (rowOf_[e] >= p_) lambda_[e] = std::max(lambda_[e], 0.0);
+      if (rowOf_[e] >= p_ && lambda_[e] < 0.0) {
+        lambda_[e] = 0.0;
+        residualCurrent_ = false;  // the residual was that of the unclamped λ
+      }
     for (int i = 0; i < n_; ++i)
       if (state_[i] == BoundState::Lower || state_[i] == BoundState::Upper)
         nu_[i] = std::max(nu_[i], 0.0);
@@ -305,10 +308,11 @@ class ActiveSet {
           }
         }
       if (candidate < 0) {
-        // Re-solve on the final working set from the factors, which clears the round-off the
-        // incremental steps accumulated (large on ill-conditioned H), then check once more.
+        // When the KKT residual shows round-off the incremental steps accumulated (large on
+        // ill-conditioned H), re-solve on the final working set from the factors, then check
+        // once more.
         if (!refined) {
-          solveEqualityProblem(p);
+          if (!kktResidualAtRoundOff(p)) solveEqualityProblem(p);
           refined = true;
           continue;
         }
@@ -417,6 +421,7 @@ class ActiveSet {
       if (!full && blockRow < 0 && blockVar < 0) return StepResult::NotPositiveDefinite;
       const double t = full ? t2 : t1;
       // Move.
+      residualCurrent_ = false;
       for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] += t * z_[k];
       for (int e = 0; e < q_; ++e) lambda_[e] += t * r_[e];
       for (int i = 0; i < n_; ++i)
@@ -750,6 +755,30 @@ class ActiveSet {
     }
   }
 
+  /// After the incremental steps: true when the KKT residual of (x, λ) on the working set is at
+  /// round-off (relative to |H x| and |g|), which spares the re-solve of the final working set
+  /// (a third of a step's QP) on the usual well-conditioned problem. Leaves residual_ current.
+  bool kktResidualAtRoundOff(const QpProblem& p) {
+    residual_.noalias() = p.H * x_;
+    double scale = 1.0 + residual_.lpNorm<Eigen::Infinity>() + p.g.lpNorm<Eigen::Infinity>();
+    residual_ += p.g;
+    for (int e = 0; e < q_; ++e) {
+      const int r = rowOf_[e];
+      if (r < p_)
+        residual_.noalias() += lambda_[e] * p.C.row(r).transpose();
+      else
+        residual_.noalias() += lambda_[e] * p.A.row(r - p_).transpose();
+    }
+    double worst = 0.0;
+    for (int k = 0; k < nF_; ++k) worst = std::max(worst, std::abs(residual_[freeIdx_[k]]));
+    for (int e = 0; e < q_; ++e) {
+      scale = std::max(scale, 1.0 + std::abs(rowRhs(p, e)));
+      worst = std::max(worst, std::abs(rowRhs(p, e) - rowDot(p, e, x_)));
+    }
+    residualCurrent_ = worst <= 1e-14 * scale;
+    return residualCurrent_;
+  }
+
   /// residual_ = H x + g + A_Eᵀ λ (the stationarity residual before the bound multipliers).
   void stationarityResidual(const QpProblem& p) {
     residual_.noalias() = p.H * x_;
@@ -796,11 +825,17 @@ class ActiveSet {
       else
         s.inequalityMultipliers[r - p_] = lambda_[e];
     }
-    // z = −(H x + g + Aᵀλ + Cᵀμ) on fixed variables, 0 on free ones (stationarity, exactly).
+    // z = −(H x + g + Aᵀλ + Cᵀμ) on fixed variables, 0 on free ones (stationarity, exactly);
+    // the last residual is that, when it was formed at this x and λ.
+    const bool residualHolds = residualCurrent_ && !clamp;
     for (int i = 0; i < n_; ++i) {
       s.bounds[i] = state_[i];
       if (state_[i] == BoundState::Free) {
         s.boundMultipliers[i] = 0.0;
+        continue;
+      }
+      if (residualHolds) {
+        s.boundMultipliers[i] = -residual_[i];
         continue;
       }
       double g = p.g[i] + p.H.col(i).dot(s.x);  // symmetric: the contiguous column

@@ -387,6 +387,13 @@ class Retargeter {
     return s == Status::InvalidTarget || s == Status::InvalidTimeStep || s == Status::SolverFailure;
   }
 
+  struct CostJoint {  // a revolute joint's body and column, and its range in costAncestors_
+    int body, column, ancestorsBegin, ancestorsEnd;
+  };
+  struct CostAncestor {  // a revolute joint above it
+    int body, column;
+  };
+
   struct ResolvedLink {
     int frame = 0, body = 0, segment = 0;
     Matrix3 body_R_frame;
@@ -484,6 +491,19 @@ class Retargeter {
     backend_.reserve(nv, rows, equalities);
     subtreeWeight_.setZero(model_.bodyCount());
     subtreeTarget_.setZero(3, model_.bodyCount());
+    // The (joint, ancestor joint) pairs of buildCost, flattened once: a walk up the parent
+    // links per joint and tick was a chain of dependent loads.
+    for (int b = 1; b < model_.bodyCount(); ++b) {
+      const Body& body = model_.body(b);
+      if (body.type == JointType::Prismatic) continue;
+      CostJoint joint{b, model_.column(body.variable), static_cast<int>(costAncestors_.size()), 0};
+      for (int a = body.parent; a > 0; a = model_.body(a).parent)
+        if (model_.body(a).type != JointType::Prismatic)
+          costAncestors_.push_back({a, model_.column(model_.body(a).variable)});
+      joint.ancestorsEnd = static_cast<int>(costAncestors_.size());
+      costJoints_.push_back(joint);
+    }
+    scaledAxis_.assign(static_cast<std::size_t>(model_.bodyCount()), Vector3::Zero());
     s_.setZero(model_.variableCount());
     previous_ = s_;
     nu_.setZero(nv);
@@ -618,21 +638,21 @@ class Retargeter {
       subtreeTarget_.col(parent) += subtreeTarget_.col(b);
     }
     const bool floating = model_.floatingBase();
-    for (int b = 1; b < model_.bodyCount(); ++b) {
-      const Body& body = model_.body(b);
+    for (const CostJoint& joint : costJoints_)
+      scaledAxis_[joint.body] = model_.body(joint.body).multiplier * data_.axis[joint.body];
+    for (const CostJoint& joint : costJoints_) {
+      const int b = joint.body;
       const double W = subtreeWeight_[b];
-      if (W == 0.0 || body.type == JointType::Prismatic) continue;
-      const int cb = model_.column(body.variable);
-      const Vector3 ab = body.multiplier * data_.axis[b];
+      if (W == 0.0) continue;
+      const int cb = joint.column;
+      const Vector3& ab = scaledAxis_[b];
       g[cb] -= ab.dot(subtreeTarget_.col(b));
       H(cb, cb) += W * ab.squaredNorm();
-      for (int a = body.parent; a > 0; a = model_.body(a).parent) {
-        const Body& ancestor = model_.body(a);
-        if (ancestor.type == JointType::Prismatic) continue;
-        const int ca = model_.column(ancestor.variable);
-        const double h = W * ab.dot(ancestor.multiplier * data_.axis[a]);
-        H(ca, cb) += h;
-        H(cb, ca) += h;
+      for (int k = joint.ancestorsBegin; k < joint.ancestorsEnd; ++k) {
+        const CostAncestor& ancestor = costAncestors_[k];
+        const double h = W * ab.dot(scaledAxis_[ancestor.body]);
+        H(ancestor.column, cb) += h;
+        H(cb, ancestor.column) += h;
       }
       if (floating)  // the base's angular columns are e_k for every link
         for (int k = 0; k < 3; ++k) {
@@ -829,6 +849,9 @@ class Retargeter {
   Status status_ = Status::Ok;
 
   std::vector<ResolvedLink> links_;
+  std::vector<CostJoint> costJoints_;
+  std::vector<CostAncestor> costAncestors_;
+  std::vector<Vector3> scaledAxis_;  // multiplier · world axis of each revolute joint's body
   Eigen::VectorXd s_, previous_, nu_, meanNu_, errors_;
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
