@@ -153,16 +153,16 @@ TEST_CASE("rotation-error maps: LogMap", "[lie][error]") {
   checkErrorMapBasics<LogMap>([](double t) { return t; });
   const Matrix3 r = exp(Vector3(0.3, 0.2, 0.1));
   CHECK(std::abs(LogMap::error(exp(kPi * Vector3::UnitZ()) * r, r).norm() - kPi) < 1e-12);
-  // LogMap takes the skew part (and a series below sin θ = 0.01) under a quarter turn; it must
+  // LogMap takes the skew part (and a series below sin θ = 0.1) under a quarter turn; it must
   // be the same map as log() through the quaternion at every scale: across the series' end
-  // (θ ≈ 0.01), the switch at θ = π/2 and up to π, to 4e-15 relative (measured: 1.1e-15). A
-  // wrong or missing series term shows as 4.5e-14 relative or more near θ = 0.01.
+  // (θ ≈ 0.1), the switch at θ = π/2 and up to π, to 4e-15 relative (measured: 1.1e-15).
+  // Stopping the series before its x¹² term shows as 1.7e-14 relative near θ = 0.1.
   rc::prop("equals log(R* Rᵀ) from 1e-12 rad to π", [] {
     auto rng = rngFromRapidCheck();
     const Matrix3 current = randomRotation(rng);
     const double pick = uniformIn(rng, 0.0, 1.0);
     const double theta = pick < 0.4   ? std::pow(10.0, uniformIn(rng, -12.0, 0.0))
-                         : pick < 0.6 ? uniformIn(rng, 0.0099, 0.0101)
+                         : pick < 0.6 ? uniformIn(rng, 0.095, 0.105)
                          : pick < 0.8 ? kPi / 2 + uniformIn(rng, -1e-6, 1e-6)
                                       : uniformIn(rng, 0.0, kPi);
     const Matrix3 desired = exp(theta * randomUnitVector(rng)) * current;

@@ -27,12 +27,24 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
     Pose& oMb = data.oMb[b];
     // Joint frame at zero position.
     oMb.p = parent.p + parent.R * body.parent_M_joint.p;
+    const double q = jointPosition(body, s);
+    if (body.originTranslationOnly && body.axisIndex >= 0 && body.type != JointType::Prismatic) {
+      // The common case, written from the parent's columns directly: R_parent · R_k(σq) keeps
+      // column k (the world axis, σ e_k's image) and mixes the other two.
+      const int k = body.axisIndex, i = (k + 1) % 3, j = (k + 2) % 3;
+      const double angle = body.axisSign * q, c = std::cos(angle), sn = std::sin(angle);
+      const Matrix3& R = parent.R;
+      oMb.R.col(k) = R.col(k);
+      oMb.R.col(i) = c * R.col(i) + sn * R.col(j);
+      oMb.R.col(j) = c * R.col(j) - sn * R.col(i);
+      data.axis[b] = body.axisSign * R.col(k);  // = R · (σ e_k), exactly
+      continue;
+    }
     if (body.originTranslationOnly)
       oMb.R = parent.R;
     else
       oMb.R = parent.R * body.parent_M_joint.R;
     data.axis[b] = oMb.R * body.axis;
-    const double q = jointPosition(body, s);
     if (body.type == JointType::Prismatic) {
       oMb.p += data.axis[b] * q;
     } else if (body.axisIndex >= 0) {

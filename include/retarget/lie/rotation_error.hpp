@@ -30,20 +30,23 @@ static_assert(RotationError<SkewVee>);
 
 struct LogMap {
   /// log(R* Rᵀ). Below a quarter turn (cos θ > 0), from the skew part alone: vee(sk(R* Rᵀ)) =
-  /// sin θ · u, so E = (θ / sin θ) · vee(sk) with θ = asin(sin θ); for a well-tracked link
-  /// (sin θ < 0.01) the ratio asin(x)/x is its series, exact to round-off, and no atan2 or
-  /// square root is taken (the 15 log maps of a tick were 20 % of an iCub step through the
-  /// quaternion). From a quarter turn on, through the quaternion, accurate up to π.
+  /// sin θ · u, so E = (θ / sin θ) · vee(sk) with θ = asin(sin θ); up to sin θ = 0.1 (5.7°, most
+  /// links of a tracked posture) the ratio asin(x)/x is its series, exact to round-off, and no
+  /// atan2 or square root is taken (the 15 log maps of a tick were 20 % of an iCub step through
+  /// the quaternion). From there, atan2; from a quarter turn on, the quaternion, accurate up to π.
   static Vector3 error(const Matrix3& desired, const Matrix3& current) {
     const Matrix3 m = desired * current.transpose();
     const double cosine = 0.5 * (m.trace() - 1.0);
     if (!(cosine > 0.0)) return log(m);
     const Vector3 s = vee(m);  // sin θ · u
     const double x2 = s.squaredNorm();
-    if (x2 < 1e-4) {
-      // asin(x)/x = 1 + x²/6 + 3x⁴/40 + 5x⁶/112 + 35x⁸/1152 + …; the first term left out is
-      // below 3.1e-18 here, under round-off.
-      const double ratio = 1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0)));
+    if (x2 < 1e-2) {
+      // asin(x)/x = Σ (2n)! / (4ⁿ (n!)² (2n + 1)) x²ⁿ; the first term left out (n = 8,
+      // 0.0116 x¹⁶) is below 1.2e-18 here, under round-off.
+      constexpr double c1 = 1.0 / 6.0, c2 = 3.0 / 40.0, c3 = 5.0 / 112.0, c4 = 35.0 / 1152.0,
+                       c5 = 63.0 / 2816.0, c6 = 231.0 / 13312.0, c7 = 143.0 / 10240.0;
+      const double ratio =
+          1.0 + x2 * (c1 + x2 * (c2 + x2 * (c3 + x2 * (c4 + x2 * (c5 + x2 * (c6 + x2 * c7))))));
       return ratio * s;
     }
     const double x = std::sqrt(x2);
