@@ -28,12 +28,16 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
     // Joint frame at zero position.
     oMb.p = parent.p + parent.R * body.parent_M_joint.p;
     const double q = jointPosition(body, s);
-    if (body.originTranslationOnly && body.axisIndex >= 0 && body.type != JointType::Prismatic) {
-      // The common case, written from the parent's columns directly: R_parent · R_k(σq) keeps
-      // column k (the world axis, σ e_k's image) and mixes the other two.
+    if (body.axisIndex >= 0 && body.type != JointType::Prismatic) {
+      // The common case, axis σ e_k: (R_parent · R_joint) · R_k(σq) keeps column k (the world
+      // axis) and mixes the other two, written from the unrotated frame's columns directly
+      // (R_parent itself for a translation-only origin, no copy).
+      Matrix3 rotatedOrigin;
+      const Matrix3& R = body.originTranslationOnly
+                             ? parent.R
+                             : (rotatedOrigin = parent.R * body.parent_M_joint.R);
       const int k = body.axisIndex, i = (k + 1) % 3, j = (k + 2) % 3;
       const double angle = body.axisSign * q, c = std::cos(angle), sn = std::sin(angle);
-      const Matrix3& R = parent.R;
       oMb.R.col(k) = R.col(k);
       oMb.R.col(i) = c * R.col(i) + sn * R.col(j);
       oMb.R.col(j) = c * R.col(j) - sn * R.col(i);
@@ -47,13 +51,6 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
     data.axis[b] = oMb.R * body.axis;
     if (body.type == JointType::Prismatic) {
       oMb.p += data.axis[b] * q;
-    } else if (body.axisIndex >= 0) {
-      // R · R_k(σq) mixes only the two columns orthogonal to e_k.
-      const double angle = body.axisSign * q, c = std::cos(angle), sn = std::sin(angle);
-      const int i = (body.axisIndex + 1) % 3, j = (body.axisIndex + 2) % 3;
-      const Vector3 ci = oMb.R.col(i), cj = oMb.R.col(j);
-      oMb.R.col(i) = c * ci + sn * cj;
-      oMb.R.col(j) = c * cj - sn * ci;
     } else {
       oMb.R = oMb.R * axisAngle(body.axis, q);
     }

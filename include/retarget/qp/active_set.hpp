@@ -759,16 +759,7 @@ class ActiveSet {
   /// round-off (relative to |H x| and |g|), which spares the re-solve of the final working set
   /// (a third of a step's QP) on the usual well-conditioned problem. Leaves residual_ current.
   bool kktResidualAtRoundOff(const QpProblem& p) {
-    residual_.noalias() = p.H * x_;
-    double scale = 1.0 + residual_.lpNorm<Eigen::Infinity>() + p.g.lpNorm<Eigen::Infinity>();
-    residual_ += p.g;
-    for (int e = 0; e < q_; ++e) {
-      const int r = rowOf_[e];
-      if (r < p_)
-        residual_.noalias() += lambda_[e] * p.C.row(r).transpose();
-      else
-        residual_.noalias() += lambda_[e] * p.A.row(r - p_).transpose();
-    }
+    double scale = 1.0 + stationarityResidual(p) + p.g.lpNorm<Eigen::Infinity>();
     double worst = 0.0;
     for (int k = 0; k < nF_; ++k) worst = std::max(worst, std::abs(residual_[freeIdx_[k]]));
     for (int e = 0; e < q_; ++e) {
@@ -779,9 +770,11 @@ class ActiveSet {
     return residualCurrent_;
   }
 
-  /// residual_ = H x + g + A_Eᵀ λ (the stationarity residual before the bound multipliers).
-  void stationarityResidual(const QpProblem& p) {
+  /// residual_ = H x + g + A_Eᵀ λ (the stationarity residual before the bound multipliers);
+  /// returns |H x|∞, the scale of its round-off.
+  double stationarityResidual(const QpProblem& p) {
     residual_.noalias() = p.H * x_;
+    const double hx = residual_.lpNorm<Eigen::Infinity>();
     residual_ += p.g;
     for (int e = 0; e < q_; ++e) {
       const int r = rowOf_[e];
@@ -790,6 +783,7 @@ class ActiveSet {
       else
         residual_.noalias() += lambda_[e] * p.A.row(r - p_).transpose();
     }
+    return hx;
   }
 
   double rowRhs(const QpProblem& p, int e) const {

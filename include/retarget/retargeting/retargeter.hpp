@@ -455,8 +455,7 @@ class Retargeter {
         W.determinant() <= 0.0)
       throw Error(where + ": the link map's robotWorld_R_humanWorld is not a rotation matrix");
     world_R_human_ = orthonormalize(W);
-    left_ = world_R_human_;
-    leftQ_ = Quaternion(left_).normalized();
+    setLeft(world_R_human_);
     if (map_.headingLink < -1 || map_.headingLink >= linkCount())
       throw Error(where + ": headingLink " + std::to_string(map_.headingLink) +
                   " is not a link map entry");
@@ -558,12 +557,17 @@ class Retargeter {
     if (std::hypot(x.x(), x.y()) < 1e-3) return;
     const Matrix3 turn =
         axisAngle(Vector3::UnitZ(), map_.turnReferenceYaw - std::atan2(x.y(), x.x()));
-    left_ = turn * world_R_human_;
-    leftQ_ = Quaternion(left_).normalized();
+    setLeft(turn * world_R_human_);
     turnRate_.setZero();
     if (seg < static_cast<int>(frame.angularVelocities.size()) &&
         frame.angularVelocities[seg].allFinite())
       turnRate_.z() = (world_R_human_ * frame.angularVelocities[seg]).z();
+  }
+
+  /// left_ and its quaternion (what storeTarget composes with), always set together.
+  void setLeft(const Matrix3& left) noexcept {
+    left_ = left;
+    leftQ_ = Quaternion(left).normalized();
   }
 
   std::string firstInvalidTarget() const {
