@@ -188,6 +188,32 @@ TEST_CASE("ActiveSet: a warm-started solve equals a cold one", "[qp]") {
   });
 }
 
+// Guards the bounds-only warm start (the retargeter's usual tick), whose pruned bounds move the
+// solution incrementally instead of re-solving: after prunes, on problems up to condition 1e8,
+// the warm solution must still satisfy KKT and equal a cold solve.
+TEST_CASE("ActiveSet: a bounds-only warm start pruned incrementally equals a cold solve", "[qp]") {
+  int prunes = 0;
+  rc::prop("a stream of bounds-only problems whose pull turns", [&prunes] {
+    auto rng = rngFromRapidCheck();
+    test::QpShape shape = randomShape(rng, 15, 75, 0);
+    shape.inequalities = shape.equalities = 0;
+    QpProblem p = test::randomQp(shape, rng);
+    ActiveSet warm(shape.n);
+    QpSolution sw(shape.n, 0, 0), sc = sw;
+    for (int tick = 0; tick < 8; ++tick) {
+      // A large turn of the linear term, so that bounds active at the last tick are released.
+      for (int i = 0; i < shape.n; ++i) p.g[i] = 0.7 * p.g[i] + uniformIn(rng, -1.0, 1.0);
+      ActiveSet cold(shape.n);
+      RC_ASSERT(warm.solve(p, sw) == QpStatus::Optimal);
+      RC_ASSERT(cold.solve(p, sc) == QpStatus::Optimal);
+      prunes += warm.prunes();
+      RC_ASSERT(kktResiduals(p, sw).worst() < 1e-9);
+      RC_ASSERT((sw.x - sc.x).cwiseAbs().maxCoeff() < 1e-7 * (1.0 + sc.x.cwiseAbs().maxCoeff()));
+    }
+  });
+  CHECK(prunes > 100);  // the property exercised the pruning path
+}
+
 TEST_CASE("ActiveSet: infeasible problems are reported, never as optimal", "[qp]") {
   rc::prop("contradictory rows added to a feasible problem", [] {
     auto rng = rngFromRapidCheck();

@@ -192,6 +192,7 @@ class ActiveSet {
   /// equality-constrained problem on it.
   StartResult start(const QpProblem& p, bool warm, bool ignoreRows) {
     ++starts_;
+    incrementalPrunes_ = false;
     nF_ = 0;
     for (int i = n_ - 1; i >= 0; --i) {  // decreasing: leaves first (see factorFree)
       BoundState st = BoundState::Free;
@@ -246,6 +247,10 @@ class ActiveSet {
       if (row < 0 && variable < 0) break;
       if (round == maxRounds) return StartResult::DualInfeasible;
       ++prunes_;
+      if (row < 0 && q_ == 0) {  // bounds only: the usual retargeting tick
+        if (!pruneBound(p, variable)) return StartResult::NotPositiveDefinite;
+        continue;
+      }
       if (row >= 0)
         removeRow(row);
       else if (!freeVariable(p, variable))
@@ -276,7 +281,7 @@ class ActiveSet {
   /// Entered right after `start`, whose equality solve is already refined: a warm start that
   /// needs no iteration then costs one factorisation and one refined solve, not two.
   QpStatus iterate(const QpProblem& p, bool ignoreRows) {
-    bool refined = true;
+    bool refined = !incrementalPrunes_;  // pruned bounds: check their round-off at the end
     while (true) {
       // Most violated constraint, scaled: bounds of free variables, then inactive rows.
       int candidate = -1;  // variable index, or n_ + row
@@ -687,6 +692,35 @@ class ActiveSet {
     return true;
   }
 
+  /// Bounds only (no active row), x optimal on the free set F: frees the fixed variable i and
+  /// moves x to the optimum on F' = F ∪ {i} without re-solving. The residual r = H x + g is zero
+  /// on F, so the move Δ solves H_F'F' Δ = −r_i e_i; with i appended last to L (d = L(i, i)),
+  /// Δ = L⁻ᵀ (−r_i / d) e_i, one back substitution. The fixed variables' residuals and
+  /// multipliers follow from H_BF' Δ. A re-solve would form H x_B, two triangular solves and
+  /// H x: this is about half of it. The round-off the move leaves is checked once at the end
+  /// of the solve (`iterate`), as after any incremental step; residual_ stays current on the
+  /// fixed variables only.
+  bool pruneBound(const QpProblem& p, int i) {
+    const double ri = residual_[i];
+    if (!freeVariable(p, i)) return false;
+    const int last = nF_ - 1;
+    dx_.head(last).setZero();
+    dx_[last] = -ri * invDiagonal_[last];
+    solveLowerTransposed(dx_.head(nF_));
+    for (int k = 0; k < nF_; ++k) x_[freeIdx_[k]] += dx_[k];
+    for (int j = 0; j < n_; ++j) {
+      if (state_[j] == BoundState::Free) continue;
+      const double* h = p.H.col(j).data();  // symmetric: H(f, j) for the free rows f
+      double change = 0.0;
+      for (int k = 0; k < nF_; ++k) change += h[freeIdx_[k]] * dx_[k];
+      residual_[j] += change;
+      nu_[j] = state_[j] == BoundState::Fixed ? -residual_[j] : -boundSign(j) * residual_[j];
+    }
+    residualCurrent_ = false;  // stale on F'
+    incrementalPrunes_ = true;
+    return true;
+  }
+
   /// Solves H_FF x + A_EFᵀ λ = a, A_EF x = c with the current factors (range-space form):
   /// v = L⁻¹a, λ = R⁻¹R⁻ᵀ(Wᵀv − c), x = L⁻ᵀ(v − Wλ). Reads a (rhsA_) and c (rhsC_), writes
   /// x (dx_) and λ (dl_).
@@ -867,7 +901,8 @@ class ActiveSet {
   Eigen::VectorXd invDiagonal_;  // 1 / L(j, j): the solves multiply instead of divide
   Eigen::VectorXd rhsA_, rhsC_, baseA_, baseC_, dx_, dl_;  // KKT solves and refinement
   Eigen::VectorXd residual_;
-  bool residualCurrent_ = false;  // residual_ matches the current x_ and λ
+  bool residualCurrent_ = false;    // residual_ matches the current x_ and λ
+  bool incrementalPrunes_ = false;  // start() pruned bounds by pruneBound, unchecked
   std::vector<int> rowOf_, freeIdx_, pos_;
   std::vector<int> nonzero_;  // factorFree: the columns k < j with L(j, k) ≠ 0
   std::vector<BoundState> state_, warmState_;
