@@ -145,8 +145,17 @@ TEST_CASE("invalid trees are rejected with the culprit named", "[model]") {
 TEST_CASE("URDF errors name the file and urdfdom's reason", "[model][urdf]") {
   CHECK_THROWS_WITH(loadUrdf("/nonexistent/robot.urdf", Base::Fixed),
                     Contains("/nonexistent/robot.urdf") && Contains("cannot open"));
-  CHECK_THROWS_WITH(loadUrdfString("<robot name='x'><link name='a'/>", Base::Fixed, "trunc.urdf"),
-                    Contains("trunc.urdf") && Contains("not a valid URDF"));
+  CHECK_THROWS_WITH(
+      loadUrdfString("<robot name='x'><link name='a'/>", Base::Fixed, "trunc.urdf"),
+      Contains("trunc.urdf:1") && Contains("not a valid URDF") && Contains("malformed XML"));
+  // Found by fuzz_urdf: an unterminated XML declaration over a long document made urdfdom's
+  // TinyXML 1 read past the end of the text (AddressSanitizer: heap-buffer-overflow); malformed
+  // XML is now rejected before urdfdom parses it, naming the line.
+  CHECK_THROWS_WITH(
+      loadUrdfString("<?xml version=\"1\" iyy=\"0.005\"/>\n<robot name='x'>\n<link name='a'/>\n"
+                     "</robot>\n<x>.0\"13\xc6",
+                     Base::Fixed, "declaration.urdf"),
+      Contains("declaration.urdf:1") && Contains("malformed XML"));
   const std::string missingChild =
       "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
       "<child link='b'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' "

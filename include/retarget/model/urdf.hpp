@@ -40,13 +40,17 @@ inline Pose toPose(const urdf::Pose& pose) {
 }
 
 /// Joint names in the order the file lists them (urdfdom keeps them in a name-sorted map), so
-/// that a model's variables follow the file, as users expect of CSV columns. Also checks that the
-/// joints form a tree before urdfdom sees them: urdfdom rejects a loop or a link with two parents
-/// too, but leaks the links it had connected (found by fuzzing), and its message names no line.
+/// that a model's variables follow the file, as users expect of CSV columns. Also checks, before
+/// urdfdom sees the text, that it is well-formed XML (urdfdom parses with TinyXML 1, which reads
+/// past the end of some malformed documents: a heap overflow found by fuzzing) and that the
+/// joints form a tree (urdfdom rejects a loop or a link with two parents too, but leaks the
+/// links it had connected, also found by fuzzing); both messages name the line.
 inline std::map<std::string, int> scanJoints(const std::string& xml, const std::string& source) {
   std::map<std::string, int> order;
   tinyxml2::XMLDocument doc;
-  if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS) return order;  // urdfdom says
+  if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS)
+    throw Error(source + ":" + std::to_string(doc.ErrorLineNum()) +
+                ": not a valid URDF: malformed XML (" + doc.ErrorName() + ")");
   const tinyxml2::XMLElement* robot = doc.FirstChildElement("robot");
   if (!robot) return order;
   std::map<std::string, std::pair<std::string, int>> parentOf;  // child link → (parent, line)
