@@ -188,10 +188,11 @@ TEST_CASE("ActiveSet: a warm-started solve equals a cold one", "[qp]") {
   });
 }
 
-// Guards the bounds-only warm start (the retargeter's usual tick), whose pruned bounds move the
-// solution incrementally instead of re-solving: after prunes, on problems up to condition 1e8,
-// the warm solution must still satisfy KKT and equal a cold solve.
-TEST_CASE("ActiveSet: a bounds-only warm start pruned incrementally equals a cold solve", "[qp]") {
+// Guards the bounds-only warm start (the retargeter's usual tick): its pruned bounds move the
+// solution incrementally instead of re-solving, and bounds the last solution violates start
+// active (a guess, pruned when wrong); on problems up to condition 1e8, the warm solution must
+// still satisfy KKT and equal a cold solve.
+TEST_CASE("ActiveSet: a bounds-only warm start (pruned, guessed) equals a cold solve", "[qp]") {
   int prunes = 0;
   rc::prop("a stream of bounds-only problems whose pull turns", [&prunes] {
     auto rng = rngFromRapidCheck();
@@ -201,8 +202,17 @@ TEST_CASE("ActiveSet: a bounds-only warm start pruned incrementally equals a col
     ActiveSet warm(shape.n);
     QpSolution sw(shape.n, 0, 0), sc = sw;
     for (int tick = 0; tick < 8; ++tick) {
-      // A large turn of the linear term, so that bounds active at the last tick are released.
-      for (int i = 0; i < shape.n; ++i) p.g[i] = 0.7 * p.g[i] + uniformIn(rng, -1.0, 1.0);
+      // A large turn of the linear term, so that bounds active at the last tick are released,
+      // and bounds that move (as the retargeter's joint limits do), so that the last solution
+      // lies beyond some of them and the warm start guesses them active.
+      for (int i = 0; i < shape.n; ++i) {
+        p.g[i] = 0.7 * p.g[i] + uniformIn(rng, -1.0, 1.0);
+        const double shift = uniformIn(rng, -0.2, 0.2);
+        if (std::isfinite(p.lower[i]) && std::isfinite(p.upper[i])) {
+          p.lower[i] += shift;
+          p.upper[i] += shift;
+        }
+      }
       ActiveSet cold(shape.n);
       RC_ASSERT(warm.solve(p, sw) == QpStatus::Optimal);
       RC_ASSERT(cold.solve(p, sc) == QpStatus::Optimal);
@@ -212,6 +222,36 @@ TEST_CASE("ActiveSet: a bounds-only warm start pruned incrementally equals a col
     }
   });
   CHECK(prunes > 100);  // the property exercised the pruning path
+}
+
+// Guards the warm start's guess: a bound that moved past the last solution (a joint reaching
+// its limit) starts active, so the solve needs no dual iteration; and a wrong guess (the
+// optimum moved back inside) is pruned to the same optimum as a cold solve.
+TEST_CASE("ActiveSet: a bound that moved past the last solution starts active", "[qp]") {
+  QpProblem p(3, 0, 0);
+  p.H.setIdentity();
+  p.g = -Eigen::Vector3d(0.5, 0.2, -0.1);  // unconstrained optimum inside the box
+  p.lower.setConstant(-1.0);
+  p.upper.setConstant(1.0);
+  ActiveSet solver(3);
+  QpSolution s(3, 0, 0);
+  REQUIRE(solver.solve(p, s) == QpStatus::Optimal);
+  CHECK(s.bounds[0] == BoundState::Free);
+  p.upper[0] = 0.3;  // moved past x₀ = 0.5
+  REQUIRE(solver.solve(p, s) == QpStatus::Optimal);
+  CHECK(s.iterations == 0);
+  CHECK(solver.prunes() == 0);
+  CHECK(s.bounds[0] == BoundState::Upper);
+  CHECK(s.x[0] == 0.3);
+  p.upper[0] = 1.0;  // free again at x₀ = 0.5
+  REQUIRE(solver.solve(p, s) == QpStatus::Optimal);
+  REQUIRE(s.bounds[0] == BoundState::Free);
+  p.upper[0] = 0.3;  // past x₀ again, but the optimum moves inside: the guess is wrong
+  p.g[0] = -0.1;
+  REQUIRE(solver.solve(p, s) == QpStatus::Optimal);
+  CHECK(solver.prunes() == 1);
+  CHECK(s.bounds[0] == BoundState::Free);
+  CHECK(s.x[0] == Approx(0.1).margin(1e-15));
 }
 
 TEST_CASE("ActiveSet: infeasible problems are reported, never as optimal", "[qp]") {

@@ -10,7 +10,10 @@
 //  - General active rows are kept in range-space form on the free variables: W = L⁻¹ A_EFᵀ
 //    with its thin QR, W = Q R, so multipliers come from R (conditioning not squared).
 //  - Warm start: the previous solution's active set is applied first (fixed variables, active
-//    rows), the equality-constrained problem on it is solved with one Cholesky of H_FF only,
+//    rows), and so is every bound the previous x now violates (bounds that move with the state,
+//    as joint limits stated as velocity bounds do: a joint reaching its limit starts on it,
+//    which a factor update would otherwise add, and a wrong guess is pruned like any other);
+//    the equality-constrained problem on it is solved with one Cholesky of H_FF only,
 //    and if its multipliers are dual feasible the dual iterations continue from there —
 //    usually with nothing left to do. Otherwise the most negative multiplier's constraint is
 //    dropped by a factor update and the problem re-solved on the same factors, until all are
@@ -202,6 +205,11 @@ class ActiveSet {
         st = BoundState::Lower;
       else if (warm && warmState_[i] == BoundState::Upper && std::isfinite(p.upper[i]))
         st = BoundState::Upper;
+      // The previous x beyond a bound that moved: likely active now (a joint reaching its limit).
+      else if (warm && x_[i] > p.upper[i] && wideBox(p, i))
+        st = BoundState::Upper;
+      else if (warm && x_[i] < p.lower[i] && wideBox(p, i))
+        st = BoundState::Lower;
       state_[i] = st;
       if (st == BoundState::Free) {
         pos_[i] = nF_;
@@ -267,6 +275,15 @@ class ActiveSet {
       if (state_[i] == BoundState::Lower || state_[i] == BoundState::Upper)
         nu_[i] = std::max(nu_[i], 0.0);
     return StartResult::DualFeasible;
+  }
+
+  /// A box wide enough for the warm start's guess. In a box narrower than about a millionth of
+  /// its bounds' size (the retargeter's joints over a dt of 10⁶ s and more) every point is
+  /// optimal to within the tolerances, and a guessed vertex would be kept where the exact
+  /// optimum lies inside (its multipliers are below the tolerance) — harmless to the QP, but a
+  /// caller that scales x by 1 / width (dt) would move far; there, no guess: the solve decides.
+  static bool wideBox(const QpProblem& p, int i) {
+    return p.upper[i] - p.lower[i] > 1e-6 * (1.0 + std::abs(p.lower[i]) + std::abs(p.upper[i]));
   }
 
   double lambdaScale() const {
