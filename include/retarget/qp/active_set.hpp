@@ -731,7 +731,7 @@ class ActiveSet {
       double change = 0.0;
       for (int k = 0; k < nF_; ++k) change += h[freeIdx_[k]] * dx_[k];
       residual_[j] += change;
-      nu_[j] = state_[j] == BoundState::Fixed ? -residual_[j] : -boundSign(j) * residual_[j];
+      nu_[j] = boundMultiplier(j);
     }
     residualCurrent_ = false;  // stale on F'
     incrementalPrunes_ = true;
@@ -849,12 +849,12 @@ class ActiveSet {
   /// ν_i = −σ_i (H x + g + A_Eᵀ λ)_i for each fixed variable.
   void computeBoundMultipliers(const QpProblem& p) {
     if (!residualCurrent_) stationarityResidual(p);
-    for (int i = 0; i < n_; ++i) {
-      if (state_[i] == BoundState::Free)
-        nu_[i] = 0.0;
-      else
-        nu_[i] = state_[i] == BoundState::Fixed ? -residual_[i] : -boundSign(i) * residual_[i];
-    }
+    for (int i = 0; i < n_; ++i) nu_[i] = state_[i] == BoundState::Free ? 0.0 : boundMultiplier(i);
+  }
+  /// ν_i of a fixed variable from the current residual: −σ_i r_i for an active bound, −r_i for a
+  /// variable fixed by lower == upper.
+  double boundMultiplier(int i) const {
+    return state_[i] == BoundState::Fixed ? -residual_[i] : -boundSign(i) * residual_[i];
   }
 
   // ---------------------------------------------------------------- output
