@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   const double dt = 0.005;  // the controller's period: 200 Hz
   const int ticks = static_cast<int>(seconds / dt);
   double worstStep = 0, totalStep = 0;
+  int ticksNotOk = 0;
   for (int tick = 1; tick <= ticks; ++tick) {
     person.frame(tick * dt, frame);  // suit.read(frame)
     const auto start = std::chrono::steady_clock::now();
@@ -67,7 +68,10 @@ int main(int argc, char** argv) {
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
     worstStep = std::max(worstStep, micros);
     totalStep += micros;
-    if (status != Status::Ok) std::fprintf(stderr, "tick %d: %s\n", tick, toString(status));
+    if (status != Status::Ok) {  // the previous references were kept: report it
+      ++ticksNotOk;
+      std::fprintf(stderr, "tick %d: %s\n", tick, toString(status));
+    }
     // controller.setReferences(retargeter.jointPositions(), retargeter.jointVelocities());
 
     if (tick % 200 == 0) {
@@ -82,5 +86,5 @@ int main(int argc, char** argv) {
   }
   std::printf("%d ticks: step mean %.1f us, worst %.1f us (budget at 200 Hz: 5000 us)\n", ticks,
               totalStep / ticks, worstStep);
-  return 0;
+  return ticksNotOk == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

@@ -27,6 +27,9 @@ target_compile_definitions(retarget_tests PRIVATE
   RETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RETARGET_SHARED_DATA="${RETARGET_SHARED_DATA}")
 
+# Catch2's runner itself needs no optimisation: -O0 compiles it in two thirds of the time.
+set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS -O0)
+
 include(Catch)
 catch_discover_tests(retarget_tests)
 
@@ -66,6 +69,14 @@ add_test(NAME compile_fail.rows_without_inequalities
   COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target retarget_compile_fail_rows)
 set_tests_properties(compile_fail.rows_without_inequalities PROPERTIES
   PASS_REGULAR_EXPRESSION "this QP backend ignores general rows")
+endif()
+
+# The examples run: the demo on the shipped humanoid, the host loop for 2 s of its 200 Hz ticks
+# (it exits non-zero when a tick does not return Ok).
+if(TARGET retarget_host_loop)
+  add_test(NAME example.demo COMMAND retarget_demo)
+  add_test(NAME example.host_loop COMMAND retarget_host_loop 2)
+  set_tests_properties(example.host_loop PROPERTIES FAIL_REGULAR_EXPRESSION "nan")
 endif()
 
 # The command: the demo runs end to end; bad input exits non-zero with a one-line reason.
