@@ -20,72 +20,90 @@ namespace {
 
 constexpr double kDt = 0.005;  // 200 Hz
 
-/// Frames of the robot's own motion seen through its mapped links (segment i = link i).
-std::vector<HumanFrame> targetStream(const Model& model, const LinkMap& map, int frames,
-                                     bool inPlace = false) {
-  std::mt19937_64 rng(42);
-  const int n = model.variableCount();
-  Eigen::VectorXd center(n), amplitude(n), frequency(n), phase(n);
-  for (int i = 0; i < n; ++i) {
-    const JointLimits& l = model.variable(i).limits;
-    const double lo = std::max(l.lower, -2.0), hi = std::min(l.upper, 2.0);
-    center[i] = 0.5 * (lo + hi);
-    amplitude[i] = 0.6 * (hi - lo);  // ±0.6 of the range about its middle: beyond the limits
-    frequency[i] = uniformIn(rng, 0.1, 0.4);
-    phase[i] = uniformIn(rng, 0.0, 2 * kPi);
-  }
-  auto joints = [&](double t) {
-    Eigen::VectorXd s(n);
-    for (int i = 0; i < n; ++i)
-      s[i] = center[i] + amplitude[i] * std::sin(2 * kPi * frequency[i] * t + phase[i]);
-    return s;
-  };
-  auto base = [&](double t) {
-    if (inPlace)
-      return Pose{
-          exp(Vector3(0.1 * std::sin(0.7 * t), 0.05 * std::sin(0.5 * t), 0.3 * std::sin(0.4 * t))),
-          Vector3(0, 0, 1)};
-    return Pose{exp(Vector3(0.2 * std::sin(0.7 * t), 0.1 * std::sin(0.5 * t), 0.8 * t)),
-                Vector3(0.3 * t, 0, 1)};
-  };
-  std::vector<HumanFrame> stream;
-  Data now(model), next(model);
-  for (int k = 0; k < frames; ++k) {
-    const double t = k * kDt;
-    forwardKinematics(model, now, base(t), joints(t));
-    forwardKinematics(model, next, base(t + 1e-6), joints(t + 1e-6));
-    HumanFrame frame(static_cast<int>(map.segments.size()));
-    for (const MappedLink& link : map.links) {
-      const Frame& f = model.frame(model.frameIndex(link.robotLink));
-      const Matrix3 R = now.oMb[f.body].R * f.body_M_frame.R;
-      const Matrix3 Rn = next.oMb[f.body].R * f.body_M_frame.R;
-      frame.orientations[link.segment] = Quaternion(R);
-      frame.angularVelocities[link.segment] = log(Rn * R.transpose()) / 1e-6;
+/// The robot's own motion seen through its mapped links (segment i = link i), frame by frame
+/// at 200 Hz, computed on demand outside the timed region: an unbounded smooth stream. (A
+/// precomputed clip replayed in a loop jumped from its last frame back to its first once per
+/// pass, a target jump no suit sends: those ticks cost 15–50 µs and were 0.15 % of the ticks.)
+class TargetStream {
+ public:
+  TargetStream(const Model& model, const LinkMap& map, bool inPlace = false)
+      : model_(model),
+        map_(map),
+        inPlace_(inPlace),
+        now_(model),
+        next_(model),
+        frame_(static_cast<int>(map.segments.size())) {
+    std::mt19937_64 rng(42);
+    const int n = model.variableCount();
+    for (Eigen::VectorXd* v : {&center_, &amplitude_, &frequency_, &phase_, &s_}) v->resize(n);
+    for (int i = 0; i < n; ++i) {
+      const JointLimits& l = model.variable(i).limits;
+      const double lo = std::max(l.lower, -2.0), hi = std::min(l.upper, 2.0);
+      center_[i] = 0.5 * (lo + hi);
+      amplitude_[i] = 0.6 * (hi - lo);  // ±0.6 of the range about its middle: beyond the limits
+      frequency_[i] = uniformIn(rng, 0.1, 0.4);
+      phase_[i] = uniformIn(rng, 0.0, 2 * kPi);
     }
-    stream.push_back(frame);
   }
-  return stream;
-}
+
+  /// Frame k (time k · kDt).
+  const HumanFrame& frame(std::size_t k) {
+    const double t = double(k) * kDt;
+    kinematicsAt(t, now_);
+    kinematicsAt(t + 1e-6, next_);
+    for (const MappedLink& link : map_.links) {
+      const Frame& f = model_.frame(model_.frameIndex(link.robotLink));
+      const Matrix3 R = now_.oMb[f.body].R * f.body_M_frame.R;
+      const Matrix3 Rn = next_.oMb[f.body].R * f.body_M_frame.R;
+      frame_.orientations[link.segment] = Quaternion(R);
+      frame_.angularVelocities[link.segment] = log(Rn * R.transpose()) / 1e-6;
+    }
+    return frame_;
+  }
+
+ private:
+  void kinematicsAt(double t, Data& data) {
+    for (Eigen::Index i = 0; i < s_.size(); ++i)
+      s_[i] = center_[i] + amplitude_[i] * std::sin(2 * kPi * frequency_[i] * t + phase_[i]);
+    const Pose base =
+        inPlace_ ? Pose{exp(Vector3(0.1 * std::sin(0.7 * t), 0.05 * std::sin(0.5 * t),
+                                    0.3 * std::sin(0.4 * t))),
+                        Vector3(0, 0, 1)}
+                 : Pose{exp(Vector3(0.2 * std::sin(0.7 * t), 0.1 * std::sin(0.5 * t), 0.8 * t)),
+                        Vector3(0.3 * t, 0, 1)};
+    forwardKinematics(model_, data, base, s_);
+  }
+
+  const Model& model_;
+  const LinkMap& map_;
+  bool inPlace_;
+  Data now_, next_;
+  HumanFrame frame_;
+  Eigen::VectorXd center_, amplitude_, frequency_, phase_, s_;
+};
 
 template <class ErrorMap, class Backend>
 void stepBenchmark(benchmark::State& state, const Robot& robot) {
   const Model model = loadUrdf(robot.urdf.string(), robot.base);
   LinkMap map;
   for (const std::string& link : robot.mappedLinks) map.add(link, link);
-  const std::vector<HumanFrame> stream = targetStream(model, map, 2000);
+  TargetStream stream(model, map);
   Retargeter<ErrorMap, Backend, JointPositionLimits, JointVelocityLimits> rt(model, map);
-  rt.initialize(stream.front());
+  rt.initialize(stream.frame(0));
   std::size_t tick = 0;
+  const HumanFrame* next = nullptr;
   double activeBounds = 0, iterations = 0, ticks = 0, failures = 0, restarts = 0;
-  timePerCall(state, [&] {
-    rt.setTargets(stream[tick++ % stream.size()]);
-    const Status status = rt.step(kDt);
-    benchmark::DoNotOptimize(rt.jointPositions().data());
-    failures += status != Status::Ok;
-  });
-  // Counters from a second pass over the stream (outside the timed loop).
-  for (const HumanFrame& frame : stream) {
-    rt.setTargets(frame);
+  timePerCall(
+      state, [&] { next = &stream.frame(++tick); },
+      [&] {
+        rt.setTargets(*next);
+        const Status status = rt.step(kDt);
+        benchmark::DoNotOptimize(rt.jointPositions().data());
+        failures += status != Status::Ok;
+      });
+  // Counters over the next 2000 ticks (10 s), outside the timed loop.
+  for (int k = 0; k < 2000; ++k) {
+    rt.setTargets(stream.frame(++tick));
     rt.step(kDt);
     for (const BoundState b : rt.qpSolution().bounds) activeBounds += b != BoundState::Free;
     iterations += rt.qpSolution().iterations;
@@ -121,7 +139,7 @@ void balanceBenchmark(benchmark::State& state, const Robot& robot) {
   const Model model = loadUrdf(robot.urdf.string(), robot.base);
   LinkMap map;
   for (const std::string& link : robot.mappedLinks) map.add(link, link);
-  const std::vector<HumanFrame> stream = targetStream(model, map, 2000, /*inPlace=*/true);
+  TargetStream stream(model, map, /*inPlace=*/true);
   FootContact contact(model);
   CenterOfMassSupport support(model);
   for (const Sole& s : solesOf(robot.name)) {
@@ -131,16 +149,19 @@ void balanceBenchmark(benchmark::State& state, const Robot& robot) {
   Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact,
              CenterOfMassSupport>
       rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), contact, support);
-  rt.initialize(stream.front());
+  rt.initialize(stream.frame(0));
   std::size_t tick = 0;
+  const HumanFrame* next = nullptr;
   double relaxed = 0, iterations = 0, ticks = 0;
-  timePerCall(state, [&] {
-    rt.setTargets(stream[tick++ % stream.size()]);
-    rt.step(kDt);
-    benchmark::DoNotOptimize(rt.jointPositions().data());
-  });
-  for (const HumanFrame& frame : stream) {
-    rt.setTargets(frame);
+  timePerCall(
+      state, [&] { next = &stream.frame(++tick); },
+      [&] {
+        rt.setTargets(*next);
+        rt.step(kDt);
+        benchmark::DoNotOptimize(rt.jointPositions().data());
+      });
+  for (int k = 0; k < 2000; ++k) {
+    rt.setTargets(stream.frame(++tick));
     relaxed += rt.step(kDt) == Status::ConstraintsInfeasible;
     iterations += rt.qpSolution().iterations;
     ticks += 1;

@@ -79,12 +79,13 @@ inline std::vector<Eigen::VectorXd> randomWalk(const Model& model, std::size_t l
 }
 
 /// Times each call of `body` and reports median, p99 and max (ns) and the median's share of the
-/// 5 ms budget of a 200 Hz loop.
-template <class Body>
-void timePerCall(benchmark::State& state, Body&& body) {
+/// 5 ms budget of a 200 Hz loop. `prepare` runs before each call, outside the timed region.
+template <class Prepare, class Body>
+void timePerCall(benchmark::State& state, Prepare&& prepare, Body&& body) {
   std::vector<double> samples;
   samples.reserve(1 << 20);
   for (auto _ : state) {
+    prepare();
     const auto start = std::chrono::steady_clock::now();
     body();
     const auto stop = std::chrono::steady_clock::now();
@@ -101,6 +102,11 @@ void timePerCall(benchmark::State& state, Body&& body) {
   state.counters["p99_ns"] = at(0.99);
   state.counters["max_ns"] = samples.back();
   state.counters["budget_5ms"] = at(0.5) / 5e6;
+}
+template <class Body>
+void timePerCall(benchmark::State& state, Body&& body) {
+  timePerCall(
+      state, [] {}, body);
 }
 
 }  // namespace retarget::bench
