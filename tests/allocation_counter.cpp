@@ -1,7 +1,11 @@
 #include "allocation_counter.hpp"
 
+#include <cerrno>
 #include <cstdlib>
-#include <new>
+
+// Counted where every heap allocation ends up, the C allocator: operator new calls malloc, and
+// Eigen allocates its dynamic matrices with malloc directly, so a counter of operator new alone
+// would miss a temporary matrix in the step.
 
 namespace retarget::test {
 std::size_t& allocationCount() {
@@ -15,80 +19,67 @@ bool& countingAllocations() {
 }  // namespace retarget::test
 
 namespace {
-void* allocate(std::size_t size) {
+void countOne() {
   if (retarget::test::countingAllocations()) ++retarget::test::allocationCount();
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
 }
 }  // namespace
 
-void* operator new(std::size_t size) {
-  return allocate(size);
-}
-void* operator new[](std::size_t size) {
-  return allocate(size);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RETARGET_TEST_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define RETARGET_TEST_ASAN 1
+#endif
 
-// Every other form too, so that each allocation and its release meet in the same allocator
-// (AddressSanitizer checks it: an operator it provides freed by ours is reported).
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return allocate(size);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return allocate(size);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void operator delete(void* p, const std::nothrow_t&) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, const std::nothrow_t&) noexcept {
-  std::free(p);
-}
-
+#ifdef RETARGET_TEST_ASAN
+// AddressSanitizer owns malloc: its allocator calls a hook on every allocation.
+#include <sanitizer/allocator_interface.h>
 namespace {
-void* allocateAligned(std::size_t size, std::align_val_t alignment) {
-  if (retarget::test::countingAllocations()) ++retarget::test::allocationCount();
-  const std::size_t a = static_cast<std::size_t>(alignment);
-  const std::size_t rounded = (size + a - 1) / a * a;  // aligned_alloc wants a multiple
-  if (void* p = std::aligned_alloc(a, rounded == 0 ? a : rounded)) return p;
-  throw std::bad_alloc();
+void onMalloc(const volatile void*, std::size_t) {
+  countOne();
 }
+void onFree(const volatile void*) {}
+[[maybe_unused]] const int hooksInstalled =
+    __sanitizer_install_malloc_and_free_hooks(onMalloc, onFree);
 }  // namespace
+#else
+// glibc: the executable's malloc family takes precedence over the C library's for every
+// library in the process; each counts, then calls glibc's own.
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
 
-void* operator new(std::size_t size, std::align_val_t alignment) {
-  return allocateAligned(size, alignment);
+void* malloc(std::size_t size) {
+  countOne();
+  return __libc_malloc(size);
 }
-void* operator new[](std::size_t size, std::align_val_t alignment) {
-  return allocateAligned(size, alignment);
+void* calloc(std::size_t count, std::size_t size) {
+  countOne();
+  return __libc_calloc(count, size);
 }
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
+void* realloc(void* p, std::size_t size) {
+  countOne();
+  return __libc_realloc(p, size);
 }
-void operator delete[](void* p, std::align_val_t) noexcept {
-  std::free(p);
+void* memalign(std::size_t alignment, std::size_t size) {
+  countOne();
+  return __libc_memalign(alignment, size);
 }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  countOne();
+  return __libc_memalign(alignment, size);
 }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  if (alignment % sizeof(void*) != 0 || (alignment & (alignment - 1)) != 0) return EINVAL;
+  countOne();
+  void* p = __libc_memalign(alignment, size);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
 }
+}
+#endif

@@ -1,6 +1,7 @@
 #pragma once
-// Counts heap allocations on this thread while an AllocationCounter is alive. The replacement
-// global operator new lives in allocation_counter.cpp (one per test binary).
+// Counts heap allocations on this thread while an AllocationCounter is alive: every call of the
+// C allocator (malloc and its family, which operator new and Eigen both use), counted by
+// allocation_counter.cpp (one per test binary).
 
 #include <cstddef>
 

@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "allocation_counter.hpp"
 #include "retarget/constraints/base_velocity_limits.hpp"
@@ -466,6 +467,48 @@ TEST_CASE("Conflicting rows: the later constraint is relaxed, the earlier holds"
     CHECK(relaxed == 0);
     CHECK(sum <= 0.7 + 1e-9);
     CHECK(sum >= 0.4 - 1e-9);
+  }
+}
+
+namespace {
+/// Keeps the optimiser from eliding an allocation whose result is never read.
+void escape(const void* p) {
+  asm volatile("" : : "r"(p) : "memory");
+}
+}  // namespace
+
+// Guards the counter that the zero-allocation tests rely on: Eigen allocates its dynamic
+// matrices with malloc, not operator new, so a counter of operator new alone saw none of them.
+TEST_CASE("The allocation counter sees operator new, Eigen's heap and malloc", "[retargeter]") {
+  {
+    test::AllocationCounter counter;
+    auto* p = new double[16];
+    escape(p);
+    delete[] p;
+    CHECK(counter.count() == 1);
+  }
+  {
+    test::AllocationCounter counter;
+    Eigen::VectorXd v(1000);
+    escape(v.data());
+    CHECK(counter.count() == 1);
+  }
+  {
+    test::AllocationCounter counter;
+    void* p = std::malloc(64);
+    escape(p);
+    std::free(p);
+    CHECK(counter.count() == 1);
+  }
+  {
+    test::AllocationCounter counter;
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(8);
+    const Eigen::VectorXd w = v;
+    escape(w.data());
+    const std::size_t before = counter.count();  // v and w: 2
+    v.noalias() = w * 2.0;                       // no temporary: nothing more counted
+    escape(v.data());
+    CHECK(counter.count() == before);
   }
 }
 

@@ -133,8 +133,12 @@ TEST_CASE("Minimum jerk: update allocates nothing", "[filters]") {
   MinimumJerk filter(40, 0.25, 0.2);
   const Eigen::VectorXd target = Eigen::VectorXd::LinSpaced(40, -1, 1);
   filter.update(target, 0.005);
+  Eigen::VectorXd moving = target;  // sized before counting: a temporary per call would count
   test::AllocationCounter counter;
-  for (int k = 0; k < 100; ++k) filter.update(target * std::sin(0.1 * k), k % 3 ? 0.005 : 0.004);
+  for (int k = 0; k < 100; ++k) {
+    moving.noalias() = target * std::sin(0.1 * k);
+    filter.update(moving, k % 3 ? 0.005 : 0.004);
+  }
   CHECK(counter.count() == 0);
 }
 
