@@ -7,6 +7,8 @@
 // both feet in stance, the base turning and swaying in place instead of travelling).
 
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
@@ -28,7 +30,6 @@ class TargetStream {
  public:
   TargetStream(const Model& model, const LinkMap& map, bool inPlace = false)
       : model_(model),
-        map_(map),
         inPlace_(inPlace),
         now_(model),
         next_(model),
@@ -44,6 +45,8 @@ class TargetStream {
       frequency_[i] = uniformIn(rng, 0.1, 0.4);
       phase_[i] = uniformIn(rng, 0.0, 2 * kPi);
     }
+    for (const MappedLink& link : map.links)  // resolved once: frame() runs every tick
+      links_.push_back({link.segment, model.frameIndex(link.robotLink)});
   }
 
   /// Frame k (time k · kDt).
@@ -51,12 +54,12 @@ class TargetStream {
     const double t = double(k) * kDt;
     kinematicsAt(t, now_);
     kinematicsAt(t + 1e-6, next_);
-    for (const MappedLink& link : map_.links) {
-      const Frame& f = model_.frame(model_.frameIndex(link.robotLink));
+    for (const auto& [segment, frameIndex] : links_) {
+      const Frame& f = model_.frame(frameIndex);
       const Matrix3 R = now_.oMb[f.body].R * f.body_M_frame.R;
       const Matrix3 Rn = next_.oMb[f.body].R * f.body_M_frame.R;
-      frame_.orientations[link.segment] = Quaternion(R);
-      frame_.angularVelocities[link.segment] = log(Rn * R.transpose()) / 1e-6;
+      frame_.orientations[segment] = Quaternion(R);
+      frame_.angularVelocities[segment] = log(Rn * R.transpose()) / 1e-6;
     }
     return frame_;
   }
@@ -75,7 +78,7 @@ class TargetStream {
   }
 
   const Model& model_;
-  const LinkMap& map_;
+  std::vector<std::pair<int, int>> links_;  // (segment, robot frame) of each mapped link
   bool inPlace_;
   Data now_, next_;
   HumanFrame frame_;
