@@ -111,6 +111,17 @@ if(TARGET retarget_cli)
     message(STATUS "report.browser not registered: needs node, chromium and "
                    "${browser_dir}/node_modules/playwright-core (scripts/test.sh installs them)")
   endif()
+  if(EXISTS ${RETARGET_SHARED_DATA}/motions/bvh/13_26.bvh)
+    # --converge end to end: every frame settled, the summary says so and counts the frames
+    # faster than the velocity limits.
+    add_test(NAME cli.converge COMMAND retarget_cli run
+      --robot ${RETARGET_SHARED_DATA}/robots/baxter/baxter.urdf
+      --map ${PROJECT_SOURCE_DIR}/configs/baxter.yaml
+      --motion ${RETARGET_SHARED_DATA}/motions/bvh/13_26.bvh
+      --out ${CMAKE_CURRENT_BINARY_DIR}/baxter_13_26_converged.csv --converge)
+    set_tests_properties(cli.converge PROPERTIES PASS_REGULAR_EXPRESSION
+      "converge: every frame solved to convergence.*joint velocity limits: exceeded between [1-9][0-9]* of 3028 frames")
+  endif()
   add_test(NAME cli.deterministic COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:retarget_cli>
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_deterministic.cmake)
 endif()

@@ -7,6 +7,7 @@
 //    trajectory on every shipped and shared robot (the whole file path, end to end).
 
 #include <catch2/catch.hpp>
+#include <limits>
 #include <sstream>
 
 #include "retarget/generators/human.hpp"
@@ -285,47 +286,109 @@ std::vector<std::pair<std::string, std::string>> sharedRobotMappings() {
           {"baxter/baxter.urdf", "baxter.yaml"}};
 }
 
-/// Worst per-link excess of the streamed error over the same tick iterated to convergence on
-/// the frame's targets held still, from the streamed posture, at every 50th frame (first 600).
-/// `velocityLimit` > 0 replaces the URDF's joint velocity limits.
-double excessOverStaticOptimum(const Model& robot, const MappingFile& file, const Motion& motion,
-                               double velocityLimit, int substeps = 1) {
+/// The streamed errors against the acceptance's static optimum: the same tick iterated 500
+/// times on the frame's targets held still, from the streamed posture.
+struct AgainstStaticOptimum {
+  int sampled = 0;
+  int within = 0;    // frames whose every link is within 0.5° of the optimum's
+  double worst = 0;  // deg: the largest per-link excess on those where the iteration converged
+  int cycling = 0;   // frames where the iteration has no limit (it ends moving > 1e-6 rad)
+  bool lowerThanCycle = true;  // on those, the streamed potential ≤ that of the cycle's iterates
+};
+
+/// Σ w θ²/2 over the mapped links: the potential whose stationary points the log-map tick seeks.
+double logPotential(DefaultRetargeter& rt) {
+  const Eigen::VectorXd& e = rt.trackingErrors();
+  double sum = 0;
+  for (int i = 0; i < rt.linkCount(); ++i) sum += 0.5 * rt.linkWeight(i) * e[i] * e[i];
+  return sum;
+}
+
+/// Streams the first 600 frames of `motion`, settling every frame when `converge` (retarget run
+/// --converge), and compares every `every`-th frame with its static optimum. `velocityLimit` > 0
+/// replaces the URDF's joint velocity limits.
+AgainstStaticOptimum againstStaticOptimum(const Model& robot, const MappingFile& file,
+                                          const Motion& motion, bool converge, int every,
+                                          double velocityLimit = 0.0) {
   const LinkMap map = resolveMapping(file, robot, motion);
-  RetargeterOptions options;
-  options.substeps = substeps;
-  DefaultRetargeter rt(robot, map, options);
+  DefaultRetargeter rt(robot, map);
   if (velocityLimit > 0) rt.constraint<JointVelocityLimits>().setAll(velocityLimit);
   rt.initialize(motion.frames.front());
-  double worst = 0;
+  AgainstStaticOptimum out;
   for (std::size_t k = 1; k < std::min<std::size_t>(motion.frames.size(), 600); ++k) {
     REQUIRE(rt.setTargets(motion.frames[k]) == Status::Ok);
     const double dt = motion.frames[k].time - motion.frames[k - 1].time;
     REQUIRE(rt.step(dt) == Status::Ok);
-    if (k % 50 != 0) continue;
+    if (converge) REQUIRE(rt.settle(dt) == Status::Ok);
+    if (k % every != 0) continue;
     const Eigen::VectorXd streamed = rt.trackingErrors();
+    const double potential = logPotential(rt);
     auto still = rt;
     HumanFrame held = motion.frames[k];
     for (Vector3& w : held.angularVelocities) w.setZero();
-    for (int it = 0; it < 500; ++it) {  // the same tick, iterated: the nearest optimum
-      still.setTargets(held);
+    still.setTargets(held);
+    Eigen::VectorXd before;
+    double lowestOfLast = std::numeric_limits<double>::infinity();
+    for (int it = 0; it < 500; ++it) {
+      before = still.jointPositions();
       still.step(dt);
+      if (it >= 490) lowestOfLast = std::min(lowestOfLast, logPotential(still));
     }
-    worst = std::max(worst, (streamed - still.trackingErrors()).maxCoeff());
+    ++out.sampled;
+    const double excess = (streamed - still.trackingErrors()).maxCoeff() * 180 / kPi;
+    out.within += excess < 0.5;
+    if ((still.jointPositions() - before).cwiseAbs().maxCoeff() > 1e-6) {
+      // A full Gauss–Newton step too long for the non-linearity: the iteration swings between
+      // postures (0.05-0.1 rad a step, measured), none of them an optimum.
+      ++out.cycling;
+      out.lowerThanCycle = out.lowerThanCycle && potential <= lowestOfLast + 1e-9;
+    } else {
+      out.worst = std::max(out.worst, excess);
+    }
   }
-  return worst * 180 / kPi;
+  return out;
 }
 
 }  // namespace
 
-TEST_CASE("Robots from CMU clips: each link within 0.5° of its frame's static optimum",
+TEST_CASE("Robots from CMU clips, --converge: each link within 0.5° of its frame's static optimum",
           "[mapping]") {
-  // Guards the streaming step against lag and against stopping short of the optimum: at sampled
-  // frames, the streamed posture's per-link errors are compared with the same tick iterated to
-  // convergence on that frame's targets held still, from the streamed posture. Measured with
-  // the URDF's velocity limits and with them lifted (100 rad/s): where only the first exceeds
-  // 0.5°, the excess is the velocity limits' lag (a fast kick), not the step. Asserted where
-  // it holds; the rest is printed (open in issue 5: velocity-limit lag, and on some clips a
-  // stream that sits in another basin of this non-convex problem than the converged solve).
+  // Guards Retargeter::settle as `retarget run --converge` uses it: at every 25th of the first
+  // 600 frames of every CMU clip, on iCub, NAO, Atlas and Baxter, each link's error is within
+  // 0.5° of the static optimum (the tick iterated to convergence on the frame, from the
+  // streamed posture) wherever that iteration converges; where it does not (it cycles), the
+  // streamed posture's weighted error is no higher than any posture of the cycle.
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping the robots");
+    return;
+  }
+  const auto robots = test::sharedData() / "robots";
+  for (const auto& [urdf, config] : sharedRobotMappings()) {
+    const MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
+    const Model robot =
+        loadUrdf((robots / urdf).string(), file.floatingBase ? Base::Floating : Base::Fixed);
+    for (const char* clip : {"02_01.bvh", "05_06.bvh", "05_14_daz.bvh", "10_02_daz.bvh",
+                             "131_03.bvh", "13_26.bvh", "13_32_daz.bvh", "16_36_daz.bvh"}) {
+      const Motion motion = readBvh((test::sharedData() / "motions/bvh" / clip).string());
+      const AgainstStaticOptimum c = againstStaticOptimum(robot, file, motion, true, 25);
+      std::printf(
+          "%-12s %-14s --converge: %d/%d frames within 0.5 deg, worst excess %.4f deg where the "
+          "iteration converges; %d cycling, streamed potential lower: %s\n",
+          config.c_str(), clip, c.within, c.sampled, c.worst, c.cycling,
+          c.lowerThanCycle ? "yes" : "no");
+      CAPTURE(config, clip, c.within, c.sampled, c.worst, c.cycling);
+      CHECK(c.worst < 0.5);
+      CHECK(c.lowerThanCycle);
+      CHECK(c.cycling <= c.sampled / 10);
+    }
+  }
+}
+
+TEST_CASE("Robots from CMU clips, one step per frame: against the static optimum", "[mapping]") {
+  // The default stream (one step per frame, within the velocity limits) against the same
+  // optimum, with the URDF's velocity limits and with them lifted to 100 rad/s (docs/io.md has
+  // the figures: where only the first is far, the robot is slower than the person). Asserted
+  // where it holds (iCub on 13_26 and 02_01); the rest is printed.
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: skipping the robots");
     return;
@@ -337,20 +400,54 @@ TEST_CASE("Robots from CMU clips: each link within 0.5° of its frame's static o
         loadUrdf((robots / urdf).string(), file.floatingBase ? Base::Floating : Base::Fixed);
     for (const char* clip : {"13_26.bvh", "02_01.bvh", "10_02_daz.bvh", "131_03.bvh"}) {
       const Motion motion = readBvh((test::sharedData() / "motions/bvh" / clip).string());
-      const double limited = excessOverStaticOptimum(robot, file, motion, 0.0);
-      const double free = excessOverStaticOptimum(robot, file, motion, 100.0);
-      const double sub3 = excessOverStaticOptimum(robot, file, motion, 0.0, 3);
-      std::printf("  substeps 3: %6.3f\n", sub3);
+      const AgainstStaticOptimum limited = againstStaticOptimum(robot, file, motion, false, 50);
+      const AgainstStaticOptimum lifted =
+          againstStaticOptimum(robot, file, motion, false, 50, 100.0);
       std::printf(
-          "%-12s %-14s worst excess over the static optimum %6.3f deg (velocity limits "
-          "lifted: %6.3f)\n",
-          config.c_str(), clip, limited, free);
-      CAPTURE(config, clip, limited, free);
+          "%-12s %-14s one step per frame: %d/%d frames within 0.5 deg (velocity limits "
+          "lifted: %d/%d)\n",
+          config.c_str(), clip, limited.within, limited.sampled, lifted.within, lifted.sampled);
       const bool asserted = config == "icub.yaml" &&
                             (std::string(clip) == "13_26.bvh" || std::string(clip) == "02_01.bvh");
-      if (asserted) CHECK(limited < 0.5);
+      if (asserted) CHECK(limited.within == limited.sampled);
     }
   }
+}
+
+TEST_CASE("retargetMotion: velocity limits hold between frames; --converge trades them for fit",
+          "[mapping]") {
+  // Guards the velocity limits over whole frames in the offline loop (DESIGN §6: a Python IK
+  // tool overshot them 27×), the summary's count of frames that exceed them, and what
+  // --converge buys: a lower error, and frames faster than the robot can move.
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping the robots");
+    return;
+  }
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/baxter.yaml").string());
+  const Model robot =
+      loadUrdf((test::sharedData() / "robots/baxter/baxter.urdf").string(), Base::Fixed);
+  Motion motion = readBvh((test::sharedData() / "motions/bvh/13_26.bvh").string());
+  motion.frames.resize(600);
+  const LinkMap map = resolveMapping(file, robot, motion);
+  auto run = [&](bool converge) {
+    OfflineOptions offline;
+    offline.converge = converge;
+    return retargetMotion<LogMap>(
+        robot, file, map, motion, 0.0,
+        [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, offline);
+  };
+  const RetargetingSummary streamed = run(false), converged = run(true);
+  CHECK(streamed.velocityExceeded == 0);
+  CHECK(streamed.settleIterations == 0);
+  CHECK(converged.velocityExceeded > 0);  // Baxter's arms are slower than the dancer's
+  CHECK(converged.settleIterations > converged.frames);
+  CHECK(converged.meanOverLinks() < streamed.meanOverLinks());
+  std::printf(
+      "baxter 13_26 (600 frames): mean link error %.3f deg streamed, %.3f deg converged "
+      "(%.1f settle iterations a frame, %ld frames faster than the velocity limits)\n",
+      streamed.meanOverLinks() * 180 / kPi, converged.meanOverLinks() * 180 / kPi,
+      double(converged.settleIterations) / double(converged.frames - 1),
+      converged.velocityExceeded);
 }
 
 TEST_CASE("Fixed base: a person turning in place does not drag the arms round", "[mapping]") {

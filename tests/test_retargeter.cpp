@@ -220,6 +220,30 @@ void checkConstrainedMinimum(const Model& model, const LinkMap& map,
   CHECK(atLimit >= model.variableCount() / 4);
 }
 
+/// A human posture well outside the robot's range (every third joint at 1.6 × its limit, the
+/// others on `motion` at t = 0): the frame and each mapped link's target orientation.
+struct BeyondLimits {
+  HumanFrame frame;
+  std::vector<Matrix3> targets;
+};
+BeyondLimits beyondLimits(const Model& model, const LinkMap& map,
+                          const test::SmoothMotion& motion) {
+  Eigen::VectorXd beyond = motion.joints(0.0);
+  for (int i = 0; i < beyond.size(); ++i) {
+    const JointLimits& l = model.variable(i).limits;
+    beyond[i] = i % 3 == 0 ? 1.6 * (beyond[i] > 0 ? l.upper : l.lower) : beyond[i];
+  }
+  Data data(model);
+  forwardKinematics(model, data, motion.base(0.0), beyond);
+  BeyondLimits out{HumanFrame(static_cast<int>(map.segments.size())), {}};
+  for (const MappedLink& link : map.links) {
+    const Frame& f = model.frame(model.frameIndex(link.robotLink));
+    out.targets.push_back(data.oMb[f.body].R * f.body_M_frame.R);
+    out.frame.orientations[link.segment] = Quaternion(out.targets.back());
+  }
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("Postures beyond the limits: the output is the constrained minimum of the error",
@@ -227,23 +251,8 @@ TEST_CASE("Postures beyond the limits: the output is the constrained minimum of 
   for (const Base baseMode : {Base::Fixed, Base::Floating}) {
     const Model model = humanoid(baseMode);
     const LinkMap map = test::selfMap(model);
-    // A human posture well outside the robot's range: joints at 1.6 × their limits.
     const test::SmoothMotion motion(model, 5);
-    Eigen::VectorXd beyond = motion.joints(0.0);
-    for (int i = 0; i < beyond.size(); ++i) {
-      const JointLimits& l = model.variable(i).limits;
-      beyond[i] = i % 3 == 0 ? 1.6 * (beyond[i] > 0 ? l.upper : l.lower) : beyond[i];
-    }
-    Data data(model);
-    const Pose humanBase = motion.base(0.0);
-    forwardKinematics(model, data, humanBase, beyond);
-    HumanFrame frame(static_cast<int>(map.segments.size()));
-    std::vector<Matrix3> targets;
-    for (const MappedLink& link : map.links) {
-      const Frame& f = model.frame(model.frameIndex(link.robotLink));
-      targets.push_back(data.oMb[f.body].R * f.body_M_frame.R);
-      frame.orientations[link.segment] = Quaternion(targets.back());
-    }
+    const auto [frame, targets] = beyondLimits(model, map, motion);
 
     // Static optimum: the step iterated to convergence.
     DefaultRetargeter converged(model, map);
@@ -265,6 +274,41 @@ TEST_CASE("Postures beyond the limits: the output is the constrained minimum of 
         baseMode == Base::Floating ? "floating" : "fixed",
         weightedError(model, map, targets, converged.basePose(), converged.jointPositions()),
         weightedError(model, map, targets, streamed.basePose(), streamed.jointPositions()));
+  }
+}
+
+TEST_CASE("settle(): one tick onto the constrained minimum, a fixed point, refused on bad input",
+          "[retargeter]") {
+  // Guards Retargeter::settle (retarget run --converge): from a posture far from a target beyond
+  // the limits, one step and a settle land on a constrained minimum of the weighted error
+  // (checked by finite differences, independently of the QP and of settle's own stopping
+  // test); settling again does not move; ν reports the whole motion over dt.
+  for (const Base baseMode : {Base::Fixed, Base::Floating}) {
+    CAPTURE(baseMode == Base::Floating);
+    const Model model = humanoid(baseMode);
+    const LinkMap map = test::selfMap(model);
+    const test::SmoothMotion motion(model, 5);
+    const auto [frame, targets] = beyondLimits(model, map, motion);
+    DefaultRetargeter rt(model, map);
+    rt.initialize(test::selfFrame(model, motion, map, 0.0));
+    const Eigen::VectorXd before = rt.jointPositions();
+    const double dt = 0.01;
+    rt.setTargets(frame);
+    REQUIRE(rt.step(dt) == Status::Ok);
+    REQUIRE(rt.settle(dt) == Status::Ok);
+    CHECK(rt.settleIterations() > 1);
+    CHECK(rt.settleIterations() < rt.options().settleIterations);
+    checkConstrainedMinimum(model, map, targets, rt.basePose(), rt.jointPositions());
+    CHECK((rt.jointPositions() - before - dt * rt.jointVelocities()).cwiseAbs().maxCoeff() < 1e-12);
+    // Far beyond what the velocity limits allow in one frame: settle() is not bounded by them.
+    const Eigen::VectorXd& limit = rt.constraint<JointVelocityLimits>().limits();
+    CHECK(((rt.jointPositions() - before).cwiseAbs().array() > limit.array() * dt).any());
+    const Eigen::VectorXd settled = rt.jointPositions();
+    REQUIRE(rt.settle(dt) == Status::Ok);
+    CHECK((rt.jointPositions() - settled).cwiseAbs().maxCoeff() < 1e-7);
+    const Eigen::VectorXd again = rt.jointPositions();
+    CHECK(rt.settle(0.0) == Status::InvalidTimeStep);
+    CHECK(rt.jointPositions() == again);
   }
 }
 
@@ -537,7 +581,11 @@ TEST_CASE("The step allocates nothing", "[retargeter]") {
     sum += rt.trackingErrors().sum();
     dls.setTargets(frame);
     dls.step(0.005);
-    rt.step(-1.0);  // rejected input takes the same no-allocation path
+    rt.step(-1.0);                      // rejected input takes the same no-allocation path
+    if (&frame - frames.data() < 20) {  // settle(): many steps and its backtracking
+      rt.settle(0.005);
+      dls.settle(0.005);
+    }
   }
   CHECK(counter.count() == 0);
   CHECK(std::isfinite(sum));

@@ -48,6 +48,21 @@ void checkErrorMapBasics(double expectedNorm(double)) {
     const double eps = 1e-4;
     RC_ASSERT((ErrorMap::error(exp(eps * u) * r, r) - eps * u).norm() < 1e-12);
   });
+  // Guards Retargeter::settle(), which backtracks on the potential: if E were not its gradient,
+  // a step toward the step's fixed point could raise the potential and be refused.
+  rc::prop("E is minus the gradient of the potential: P(exp(εw) R) − P(R) = −ε E·w + O(ε²)", [] {
+    auto rng = rngFromRapidCheck();
+    const Matrix3 r = randomRotation(rng);
+    const Matrix3 desired = exp(uniformIn(rng, 1e-2, kPi - 1e-2) * randomUnitVector(rng)) * r;
+    const Vector3 w = randomUnitVector(rng);
+    const double eps = 1e-6;
+    const double slope = (ErrorMap::potential(desired, exp(eps * w) * r) -
+                          ErrorMap::potential(desired, exp(-eps * w) * r)) /
+                         (2 * eps);
+    RC_ASSERT(std::abs(slope + ErrorMap::error(desired, r).dot(w)) < 1e-7);
+    RC_ASSERT(std::abs(ErrorMap::potential(r, r)) < 1e-14);
+    RC_ASSERT(ErrorMap::potential(desired, r) > 0.0);
+  });
 }
 
 }  // namespace

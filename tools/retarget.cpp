@@ -2,7 +2,7 @@
 //   retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
-//                [--max-jump RAD]
+//                [--max-jump RAD] [--converge]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
@@ -232,6 +232,17 @@ int run(const RunOptions& options) {
   if (o.offline.basePosition)
     std::printf("  base: follows the pelvis, scaled by the leg-length ratio %.3f\n",
                 summary.baseScale);
+  if (o.offline.converge)
+    std::printf(
+        "  converge: every frame solved to convergence, %.1f iterations per frame on average, "
+        "%ld frames stopped at the cap of %d\n",
+        summary.frames > 1 ? double(summary.settleIterations) / double(summary.frames - 1) : 0.0,
+        summary.unsettled, RetargeterOptions{}.settleIterations);
+  std::printf("  joint velocity limits: exceeded between %ld of %ld frames%s\n",
+              summary.velocityExceeded, summary.frames > 0 ? summary.frames - 1 : 0,
+              summary.velocityExceeded > 0 && o.offline.converge
+                  ? " (--converge: the closest fit, not what the robot can follow in time)"
+                  : "");
   if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);
@@ -295,7 +306,7 @@ void usage() {
       "  retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv\n"
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
       "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
-      "               [--max-jump RAD]\n"
+      "               [--max-jump RAD] [--converge]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -333,6 +344,8 @@ int main(int argc, char** argv) {
           o.offline.contacts = true;
         else if (args[i] == "--balance")
           o.offline.balance = true;
+        else if (args[i] == "--converge")
+          o.offline.converge = true;
         else if (args[i] == "--base-position")
           o.offline.basePosition = true;
         else if (args[i] == "--smooth" || args[i] == "--max-jump") {

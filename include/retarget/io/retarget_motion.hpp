@@ -2,9 +2,10 @@
 // Retargeting a whole recording offline: the loop the `retarget` command runs, as a library
 // call, so that tools and tests share it. The mapping file's overrides (joint limits, a common
 // velocity limit, regularisation) are applied, the first frame initialises, then every frame
-// is stepped (optionally in substeps at a higher rate, targets interpolated by slerp) and
-// handed to `onFrame(frame, basePose, jointPositions)`, or to
-// `onFrame(frame, basePose, jointPositions, linkErrors)` (rad per mapped link) if it takes four.
+// is stepped (optionally in substeps at a higher rate, targets interpolated by slerp, and
+// optionally settled to convergence: OfflineOptions::converge) and handed to `onFrame(frame,
+// basePose, jointPositions)`, or to `onFrame(frame, basePose, jointPositions, linkErrors)` (rad per
+// mapped link) if it takes four.
 
 #include <algorithm>
 #include <array>
@@ -50,6 +51,11 @@ struct RetargetingSummary {
   long delayedLiftOffs = 0, forcedLiftOffs = 0;
   double longestHold = 0;
   double baseScale = 0;  // with base position tracking: the leg-length ratio used (else 0)
+  // Frames whose written joints moved faster than a joint velocity limit (the constraint's,
+  // overrides included) since the frame before: 0 unless `converge` (or smoothing) lets them.
+  long velocityExceeded = 0;
+  // With converge: settle iterations over all frames, and frames whose settle reached its cap.
+  long settleIterations = 0, unsettled = 0;
 };
 
 /// What the offline loop adds to the plain retargeting (all off by default).
@@ -73,6 +79,11 @@ struct OfflineOptions {
   // and a walking person's robot walks on the spot.
   bool basePosition = false;
   double basePositionWeight = 1.0;
+  // Every frame solved to convergence on its targets (Retargeter::settle): the posture of least
+  // error nearest the stream, not the one the robot's velocity limits let it reach in a frame
+  // interval. For a dataset of best-fitting postures; the written motion may then be faster
+  // than the robot can move (RetargetingSummary::velocityExceeded counts the frames).
+  bool converge = false;
 };
 
 /// Leg length (thigh + shank) of the robot (origins of the links the mapping gives UpperLeg,
@@ -237,7 +248,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
 
   const bool smoothing = offline.smooth > 0;
   MinimumJerk smoother(model, smoothing ? offline.smooth : 1.0, offline.maxJump);
-  Eigen::VectorXd written;
+  Eigen::VectorXd written, previousWritten;
 
   RetargetingSummary sum;
   sum.feet = feet > 0;
@@ -291,7 +302,12 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
         }
         const auto start = std::chrono::steady_clock::now();
         rt.setTargets(*target);
-        const Status status = rt.step(interval / substeps);
+        Status status = rt.step(interval / substeps);
+        if (offline.converge && j == substeps) {  // after the frame's own step(s)
+          status = rt.settle(interval / substeps);
+          sum.settleIterations += rt.settleIterations();
+          sum.unsettled += rt.settleIterations() >= rt.options().settleIterations;
+        }
         sum.stepMicros.push_back(
             std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
                 .count());
@@ -309,8 +325,18 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       sum.errorSum[i] += error[i];
       sum.errorMax[i] = std::max(sum.errorMax[i], error[i]);
     }
+    if (k > 0) previousWritten = written;
     written = smoothing ? smoother.position() : rt.jointPositions();
     const Eigen::VectorXd& s = written;
+    if (k > 0) {
+      const Eigen::VectorXd& limit = rt.template constraint<JointVelocityLimits>().limits();
+      const double interval = frame.time - motion.frames[k - 1].time;
+      bool exceeded = false;
+      for (int v = 0; v < model.variableCount(); ++v)
+        exceeded = exceeded ||
+                   std::abs(s[v] - previousWritten[v]) > limit[v] * interval * (1 + 1e-9) + 1e-12;
+      sum.velocityExceeded += exceeded;
+    }
     for (int v = 0; v < model.variableCount(); ++v) {
       const JointLimits& l = model.variable(v).limits;
       const double margin = 1e-9 * (1 + std::abs(s[v]));

@@ -7,6 +7,9 @@
 //   LogMap           log(R* Rᵀ), the geodesic; |E| = θ up to π.
 //   QuaternionError  2·vec(q) of the error quaternion in the w ≥ 0 hemisphere; |E| = 2 sin(θ/2),
 //                    monotone up to π and cheaper than the log.
+// Each map is also the gradient of a potential P(θ) of the angle θ between R* and R (dP/dθ =
+// |E|): turning R by a small world rotation ε changes P by −E·ε. The retargeting step's fixed
+// points are thus the stationary points of Σ w P, which Retargeter::settle() descends.
 
 #include <cmath>
 #include <concepts>
@@ -21,12 +24,24 @@ concept RotationError = requires(const Matrix3& desired, const Matrix3& current)
   { T::error(desired, current) } -> std::convertible_to<Vector3>;
 };
 
+/// One that also gives the potential its error is the gradient of (see above): what
+/// Retargeter::settle() backtracks on; without it, settle() iterates the plain step.
+template <class T>
+concept RotationErrorWithPotential = RotationError<T> &&
+    requires(const Matrix3& desired, const Matrix3& current) {
+  { T::potential(desired, current) } -> std::convertible_to<double>;
+};
+
 struct SkewVee {
   static Vector3 error(const Matrix3& desired, const Matrix3& current) {
     return vee(desired * current.transpose());  // vee reads sk(·) from the off-diagonals
   }
+  /// 1 − cos θ (dP/dθ = sin θ).
+  static double potential(const Matrix3& desired, const Matrix3& current) {
+    return 0.5 * (3.0 - (desired * current.transpose()).trace());
+  }
 };
-static_assert(RotationError<SkewVee>);
+static_assert(RotationErrorWithPotential<SkewVee>);
 
 struct LogMap {
   /// log(R* Rᵀ). Below a quarter turn (cos θ > 0), from the skew part alone: vee(sk(R* Rᵀ)) =
@@ -52,15 +67,24 @@ struct LogMap {
     const double x = std::sqrt(x2);
     return (std::atan2(x, cosine) / x) * s;
   }
+  /// θ²/2 (dP/dθ = θ).
+  static double potential(const Matrix3& desired, const Matrix3& current) {
+    return 0.5 * error(desired, current).squaredNorm();
+  }
 };
-static_assert(RotationError<LogMap>);
+static_assert(RotationErrorWithPotential<LogMap>);
 
 struct QuaternionError {
   static Vector3 error(const Matrix3& desired, const Matrix3& current) {
     const Quaternion q(desired * current.transpose());
     return (q.w() < 0.0 ? -2.0 : 2.0) * q.vec();
   }
+  /// 4 (1 − cos(θ/2)) (dP/dθ = 2 sin(θ/2)).
+  static double potential(const Matrix3& desired, const Matrix3& current) {
+    const Quaternion q(desired * current.transpose());
+    return 4.0 * (1.0 - std::abs(q.w()) / q.norm());
+  }
 };
-static_assert(RotationError<QuaternionError>);
+static_assert(RotationErrorWithPotential<QuaternionError>);
 
 }  // namespace retarget

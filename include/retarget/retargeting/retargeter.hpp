@@ -106,6 +106,8 @@ struct RetargeterOptions {
   int initializationIterations = 300;      // initialize(): at most this many static steps
   double initializationTolerance = 1e-11;  // ... until max |Δs| (rad or m) falls below this
   double initializationErrorCap = 0.3;     // rad: cap on each link's error while initialising
+  int settleIterations = 1000;             // settle(): at most this many iterations
+  double settleTolerance = 1e-9;           // ... until max |Δs| (rad or m) falls below this
   BasePositionTracking basePosition;
 };
 
@@ -333,6 +335,74 @@ class Retargeter {
     return status;
   }
 
+  /// Iterates the tick on the current targets, held still (no feed-forward), until the posture
+  /// stops moving (the iteration's full step, max |Δs| in rad or m, at most
+  /// options().settleTolerance) or options().settleIterations iterations: the optimum of this
+  /// frame nearest the current posture, the "static optimum" that one step per frame only
+  /// approaches. For offline work (`retarget run --converge`), where the closest fit matters
+  /// more than the robot's speed: every constraint holds in each iteration, over dt, so the
+  /// position limits hold, but the joint velocity limits bound each iteration, not the settle,
+  /// and the posture may move faster than they allow. With an error map that has a potential
+  /// (the three shipped ones), each step is shortened (halved, up to 10 times) until the
+  /// weighted potential does not rise: a full Gauss–Newton step can overshoot on these
+  /// large-residual problems and cycle between two postures. Call it after step(dt) on the same
+  /// targets; ν then reports the whole tick's motion over dt (joints exactly, the base to first
+  /// order). Allocates nothing.
+  Status settle(double dt) noexcept {
+    if (!(dt > 0.0) || !std::isfinite(dt)) return hold(Status::InvalidTimeStep);
+    if (invalidTargets_ > 0) return hold(Status::InvalidTarget);
+    settled_ = nu_;  // the step before
+    const double feedForward = options_.feedForward;
+    options_.feedForward = 0.0;  // targets held still: ω* would push past them every iteration
+    Status status = Status::Ok;
+    settleIterations_ = 0;
+    double merit = potential();
+    while (settleIterations_ < options_.settleIterations) {
+      previous_ = s_;
+      const Pose start = base_;
+      const Status s = step(dt);
+      ++settleIterations_;
+      if (s != Status::Ok) status = s;
+      if (failed(s)) break;
+      double change = (s_ - previous_).lpNorm<Eigen::Infinity>();  // 0 without joints
+      if (model_.floatingBase())
+        change = std::max({change, (base_.p - start.p).cwiseAbs().maxCoeff(),
+                           (base_.R - start.R).cwiseAbs().maxCoeff()});
+      double scale = 1.0;
+      if constexpr (RotationErrorWithPotential<ErrorMap>) {
+        settleStep_ = s_ - previous_;
+        const Vector3 dp = base_.p - start.p, dr = log(base_.R * start.R.transpose());
+        double next = potential();
+        const double slack = 1e-15 * (1.0 + merit);  // round-off of the sum
+        for (int halvings = 0; next > merit + slack && halvings < 10; ++halvings) {
+          scale *= 0.5;
+          s_ = previous_ + scale * settleStep_;  // between two postures within the limits
+          if (model_.floatingBase()) base_ = Pose{exp(scale * dr) * start.R, start.p + scale * dp};
+          next = potential();
+        }
+        if (next > merit + slack) {  // no step along the direction lowers it: stationary
+          s_ = previous_;
+          base_ = start;
+          break;
+        }
+        // A full step that lowers it by no more than round-off: stationary too (in a flat
+        // valley, the step can wander at 1e-8 rad for ever with the sum unchanged to 12 digits).
+        if (scale == 1.0 && merit - next <= 1e-15 * (1.0 + merit)) change = 0.0;
+        merit = next;
+      }
+      settled_ += scale * nu_;
+      if (!(change > options_.settleTolerance)) break;
+    }
+    options_.feedForward = feedForward;
+    nu_ = settled_;
+    status_ = status;
+    return status;
+  }
+
+  /// Iterations the last settle() took (a settle that ends at options().settleIterations has
+  /// not converged).
+  int settleIterations() const { return settleIterations_; }
+
   /// Angle (rad) between each mapped link's orientation at the current output and its current
   /// target; recomputes forward kinematics (about as costly as that).
   const Eigen::VectorXd& trackingErrors() noexcept {
@@ -418,6 +488,10 @@ class Retargeter {
     if (options_.substeps < 1) throw Error(where + ": option 'substeps' must be ≥ 1");
     if (options_.initializationIterations < 1)
       throw Error(where + ": option 'initializationIterations' must be ≥ 1");
+    if (options_.settleIterations < 1)
+      throw Error(where + ": option 'settleIterations' must be ≥ 1");
+    if (!(options_.settleTolerance >= 0.0))
+      throw Error(where + ": option 'settleTolerance' must be ≥ 0");
     if (map_.links.empty()) throw Error(where + ": the link map has no links");
     const int segments = static_cast<int>(map_.segments.size());
     for (std::size_t i = 0; i < map_.links.size(); ++i) {
@@ -507,6 +581,8 @@ class Retargeter {
     previous_ = s_;
     nu_.setZero(nv);
     meanNu_.setZero(nv);
+    settled_.setZero(nv);
+    settleStep_.setZero(model_.variableCount());
     errors_.setZero(links);
     rawR_.assign(static_cast<std::size_t>(links), Matrix3::Identity());
     targetR_ = rawR_;
@@ -608,6 +684,25 @@ class Retargeter {
 
   Matrix3 linkOrientation(int link) const {
     return data_.oMb[links_[link].body].R * links_[link].body_R_frame;
+  }
+
+  /// Σ w_i P(R*_i, R_i) (+ ½ w ‖p* − p‖² with base position tracking) at the current posture,
+  /// the function whose stationary points are the step's fixed points (lie/rotation_error.hpp);
+  /// 0 for an error map without a potential.
+  double potential() noexcept {
+    if constexpr (RotationErrorWithPotential<ErrorMap>) {
+      forwardKinematics(model_, data_, base_, s_);
+      double sum = 0.0;
+      for (int i = 0; i < linkCount(); ++i)
+        if (links_[i].weight != 0.0)
+          sum += links_[i].weight * ErrorMap::potential(targetR_[i], linkOrientation(i));
+      const BasePositionTracking& bp = options_.basePosition;
+      if (bp.enabled && haveBasePositionTarget_)
+        sum += 0.5 * bp.weight * (basePositionTarget_ - base_.p).squaredNorm();
+      return sum;
+    } else {
+      return 0.0;
+    }
   }
 
   /// H = Σ w Jᵀ J + Λ², g = −Σ w Jᵀ y, with the tree's structure (DESIGN §3): the angular
@@ -856,7 +951,7 @@ class Retargeter {
   std::vector<CostJoint> costJoints_;
   std::vector<CostAncestor> costAncestors_;
   std::vector<Vector3> scaledAxis_;  // multiplier · world axis of each revolute joint's body
-  Eigen::VectorXd s_, previous_, nu_, meanNu_, errors_;
+  Eigen::VectorXd s_, previous_, nu_, meanNu_, settled_, settleStep_, errors_;
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
   Matrix3 world_R_human_ = Matrix3::Identity();  // LinkMap::robotWorld_R_humanWorld
@@ -871,7 +966,7 @@ class Retargeter {
   int invalidTargets_ = 0;
   Vector3 basePositionTarget_ = Vector3::Zero(), baseVelocityTarget_ = Vector3::Zero();
   bool haveBasePositionTarget_ = false;
-  int initializationIterations_ = 0;
+  int initializationIterations_ = 0, settleIterations_ = 0;
   // initialize() caps each link's error: far from the solution, the full errors of distal
   // links (up to π, wrapping at π) would dominate the least squares and lead Gauss–Newton into
   // a wrong branch; capped, every link pulls with bounded strength, as in a trust region.
