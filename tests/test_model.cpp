@@ -241,3 +241,24 @@ TEST_CASE("shared robots load with the expected sizes", "[model][urdf][shared]")
   CHECK(nao.variable(rhip.variable).name == "LHipYawPitch");
   CHECK(nao.findFrame("l_sole") >= 0);
 }
+
+TEST_CASE("bodiesByDepth: every moving body once, each after its parent", "[model]") {
+  // Guards forward kinematics' order (the bodies by depth, so that independent branches
+  // interleave): a body placed before its parent would read the parent's pose of the last call.
+  for (const test::RobotFile& robot : test::allRobots()) {
+    const Model model = loadUrdf(robot.path.string(), Base::Floating);
+    CAPTURE(robot.path.string());
+    const std::vector<int>& order = model.bodiesByDepth();
+    REQUIRE(static_cast<int>(order.size()) == model.bodyCount() - 1);
+    std::vector<int> position(static_cast<std::size_t>(model.bodyCount()), -1);
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      REQUIRE(order[k] >= 1);
+      REQUIRE(order[k] < model.bodyCount());
+      REQUIRE(position[static_cast<std::size_t>(order[k])] == -1);  // once
+      position[static_cast<std::size_t>(order[k])] = static_cast<int>(k);
+    }
+    for (int b = 1; b < model.bodyCount(); ++b)
+      CHECK(position[static_cast<std::size_t>(model.body(b).parent)] <
+            position[static_cast<std::size_t>(b)]);
+  }
+}

@@ -20,8 +20,7 @@ inline double jointPosition(const Body& body, const Eigen::Ref<const Eigen::Vect
 inline void forwardKinematics(const Model& model, Data& data, const Pose& world_M_base,
                               const Eigen::Ref<const Eigen::VectorXd>& s) {
   data.oMb[0] = world_M_base;
-  const int n = model.bodyCount();
-  for (int b = 1; b < n; ++b) {
+  for (const int b : model.bodiesByDepth()) {
     const Body& body = model.body(b);
     const Pose& parent = data.oMb[body.parent];
     Pose& oMb = data.oMb[b];

@@ -1,4 +1,5 @@
 #pragma once
+#include <algorithm>
 // buildModel: from a ModelDescription (links and joints as in a URDF) to a Model. Validates
 // the tree (one root, one parent per link, every joint's links exist, no cycle), merges fixed
 // joints into bodies while keeping every link as a frame, resolves mimic chains into
@@ -225,6 +226,13 @@ inline Model buildModel(const ModelDescription& description, Base base) {
   }
   for (int b = model.bodyCount() - 1; b > 0; --b)
     model.bodies_[model.bodies_[b].parent].subtreeMass += model.bodies_[b].subtreeMass;
+  std::vector<int> depth(model.bodies_.size(), 0);
+  for (std::size_t b = 1; b < model.bodies_.size(); ++b) {
+    depth[b] = depth[std::size_t(model.bodies_[b].parent)] + 1;
+    model.bodiesByDepth_.push_back(int(b));
+  }
+  std::stable_sort(model.bodiesByDepth_.begin(), model.bodiesByDepth_.end(),
+                   [&](int a, int b) { return depth[std::size_t(a)] < depth[std::size_t(b)]; });
   return model;
 }
 

@@ -72,6 +72,9 @@ class Model {
   bool floatingBase() const { return base_ == Base::Floating; }
 
   const std::vector<Body>& bodies() const { return bodies_; }
+  /// The moving bodies (1 … bodyCount() − 1) by depth in the tree, then by index: each after
+  /// its parent, and siblings' subtrees interleaved (forward kinematics' order).
+  const std::vector<int>& bodiesByDepth() const { return bodiesByDepth_; }
   const std::vector<Frame>& frames() const { return frames_; }
   const std::vector<Variable>& variables() const { return variables_; }
   const Body& body(int i) const { return bodies_[i]; }
@@ -118,6 +121,7 @@ class Model {
   std::string name_, source_;
   Base base_ = Base::Fixed;
   std::vector<Body> bodies_;
+  std::vector<int> bodiesByDepth_;
   std::vector<Frame> frames_;
   std::vector<Variable> variables_;
   std::map<std::string, int> frameByName_, variableByName_;

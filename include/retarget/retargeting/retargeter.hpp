@@ -408,7 +408,7 @@ class Retargeter {
   const Eigen::VectorXd& trackingErrors() noexcept {
     forwardKinematics(model_, data_, base_, s_);
     for (int i = 0; i < linkCount(); ++i)
-      errors_[i] = angleBetween(targetOrientation(i), linkOrientation(i));
+      errors_[i] = angleBetween(targetR_[i], bodyOrientation(i));  // the same angle as the link's
     return errors_;
   }
 
@@ -431,7 +431,7 @@ class Retargeter {
   Backend& backend() { return backend_; }
 
   /// R*_i: the desired world orientation of mapped link i (heading alignment included).
-  const Matrix3& targetOrientation(int link) const { return targetR_[link]; }
+  Matrix3 targetOrientation(int link) const { return targetR_[link] * links_[link].body_R_frame; }
   const Vector3& targetAngularVelocity(int link) const { return omegaStar_[link]; }
   /// Heading rotation applied to the human data (fixed base; identity for a floating base).
   const Matrix3& headingAlignment() const { return heading_; }
@@ -467,7 +467,10 @@ class Retargeter {
   struct ResolvedLink {
     int frame = 0, body = 0, segment = 0;
     Matrix3 body_R_frame;
-    Quaternion H_q_R;  // H_R_R
+    // H_R_R · body_R_frameᵀ: human segment → the robot link's body, so that every tick compares
+    // body orientations (the angle and the world-frame error are the same as the link's) and
+    // saves a 3 × 3 product per link.
+    Quaternion H_q_B;
     double weight = 1.0, gain = kDeadbeatGain;
     int depth = 0;  // number of mapped links on bodies strictly above this link's body
   };
@@ -515,7 +518,10 @@ class Retargeter {
           throw Error(entry + ": the link is already mapped by entry " + std::to_string(j));
       const Frame& f = model_.frame(frame);
       links_.push_back({frame, f.body, m.segment, f.body_M_frame.R,
-                        Quaternion(m.H_R_R).normalized(), m.weight, m.gain});
+                        (Quaternion(m.H_R_R).normalized() *
+                         Quaternion(f.body_M_frame.R).normalized().conjugate())
+                            .normalized(),
+                        m.weight, m.gain});
     }
     std::vector<char> mapped(static_cast<std::size_t>(model_.bodyCount()), 0);
     for (const ResolvedLink& l : links_) mapped[l.body] = 1;
@@ -604,7 +610,7 @@ class Retargeter {
     // A fixed base also takes the person's turning out (LinkMap::turnSegment). left_ folds
     // turn · world_R_human (one product per frame, not per link). The three factors are
     // composed as quaternions (two products of 16 multiplications, one conversion), not matrices.
-    rawR_[i] = (leftQ_ * I_q_H * links_[i].H_q_R).toRotationMatrix();
+    rawR_[i] = (leftQ_ * I_q_H * links_[i].H_q_B).toRotationMatrix();
     const double speed = I_omega_H.norm();
     const double scale =
         speed > options_.maxAngularVelocity ? options_.maxAngularVelocity / speed : 1.0;
@@ -667,12 +673,12 @@ class Retargeter {
     forwardKinematics(model_, data_, base_, s_);
     if (model_.floatingBase()) {
       // The base takes the orientation that puts link h on its target.
-      const Matrix3 base_R_link = base_.R.transpose() * linkOrientation(h);
-      base_.R = orthonormalize(rawR_[h] * base_R_link.transpose());
+      const Matrix3 base_R_body = base_.R.transpose() * bodyOrientation(h);
+      base_.R = orthonormalize(rawR_[h] * base_R_body.transpose());
       if (options_.basePosition.enabled && haveBasePositionTarget_) base_.p = basePositionTarget_;
     } else {
       // The rotation about z closest to R_robot · R*ᵀ turns the human onto the robot.
-      const Matrix3 d = linkOrientation(h) * rawR_[h].transpose();
+      const Matrix3 d = bodyOrientation(h) * rawR_[h].transpose();
       heading_ = axisAngle(Vector3::UnitZ(), std::atan2(d(1, 0) - d(0, 1), d(0, 0) + d(1, 1)));
       headingIsIdentity_ = false;
       for (std::size_t i = 0; i < links_.size(); ++i) {
@@ -682,9 +688,9 @@ class Retargeter {
     }
   }
 
-  Matrix3 linkOrientation(int link) const {
-    return data_.oMb[links_[link].body].R * links_[link].body_R_frame;
-  }
+  /// World orientation of the body that carries mapped link `link` (what targetR_ holds the
+  /// target of).
+  Matrix3 bodyOrientation(int link) const { return data_.oMb[links_[link].body].R; }
 
   /// Σ w_i P(R*_i, R_i) (+ ½ w ‖p* − p‖² with base position tracking) at the current posture,
   /// the function whose stationary points are the step's fixed points (lie/rotation_error.hpp);
@@ -695,7 +701,7 @@ class Retargeter {
       double sum = 0.0;
       for (int i = 0; i < linkCount(); ++i)
         if (links_[i].weight != 0.0)
-          sum += links_[i].weight * ErrorMap::potential(targetR_[i], linkOrientation(i));
+          sum += links_[i].weight * ErrorMap::potential(targetR_[i], bodyOrientation(i));
       const BasePositionTracking& bp = options_.basePosition;
       if (bp.enabled && haveBasePositionTarget_)
         sum += 0.5 * bp.weight * (basePositionTarget_ - base_.p).squaredNorm();
@@ -723,7 +729,7 @@ class Retargeter {
     for (int i = 0; i < linkCount(); ++i) {
       const ResolvedLink& link = links_[i];
       if (link.weight == 0.0 || link.depth > activeDepth_) continue;
-      Vector3 E = ErrorMap::error(targetR_[i], linkOrientation(i));
+      Vector3 E = ErrorMap::error(targetR_[i], bodyOrientation(i));
       const double norm = E.norm();
       if (norm > errorClip_) E *= errorClip_ / norm;
       const double K = std::min(link.gain, maxGain);
@@ -960,7 +966,7 @@ class Retargeter {
   Quaternion leftQ_ = Quaternion::Identity();  // left_
   bool headingIsIdentity_ = true;
   Vector3 turnRate_ = Vector3::Zero();
-  std::vector<Matrix3> rawR_, targetR_;  // I_R_H · H_R_R; heading_ · that
+  std::vector<Matrix3> rawR_, targetR_;  // of the links' bodies: I_R_H · H_R_B; heading_ · that
   std::vector<Vector3> omegaRaw_, omegaStar_;
   std::vector<char> targetValid_;
   int invalidTargets_ = 0;
