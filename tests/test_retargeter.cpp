@@ -309,6 +309,20 @@ TEST_CASE("settle(): one tick onto the constrained minimum, a fixed point, refus
     const Eigen::VectorXd again = rt.jointPositions();
     CHECK(rt.settle(0.0) == Status::InvalidTimeStep);
     CHECK(rt.jointPositions() == again);
+
+    // Links with their own gains: the step's fixed point weighs each link by w K, and so must
+    // the potential settle() backtracks on, or it stops short of the point the step goes to.
+    LinkMap mixed = map;
+    for (std::size_t i = 0; i < mixed.links.size(); i += 3) mixed.links[i].gain = 2.0;  // ≪ 1/dt
+    DefaultRetargeter gains(model, mixed);
+    gains.initialize(test::selfFrame(model, motion, map, 0.0));
+    gains.setTargets(frame);
+    REQUIRE(gains.step(dt) == Status::Ok);
+    REQUIRE(gains.settle(dt) == Status::Ok);
+    CHECK(gains.settleIterations() < gains.options().settleIterations);
+    const Eigen::VectorXd fixedPoint = gains.jointPositions();
+    REQUIRE(gains.step(dt) == Status::Ok);  // the same targets, no angular velocity
+    CHECK((gains.jointPositions() - fixedPoint).cwiseAbs().maxCoeff() < 1e-7);
   }
 }
 

@@ -356,7 +356,7 @@ class Retargeter {
     options_.feedForward = 0.0;  // targets held still: ω* would push past them every iteration
     Status status = Status::Ok;
     settleIterations_ = 0;
-    double merit = potential();
+    double merit = potential(dt);
     while (settleIterations_ < options_.settleIterations) {
       previous_ = s_;
       const Pose start = base_;
@@ -372,13 +372,13 @@ class Retargeter {
       if constexpr (RotationErrorWithPotential<ErrorMap>) {
         settleStep_ = s_ - previous_;
         const Vector3 dp = base_.p - start.p, dr = log(base_.R * start.R.transpose());
-        double next = potential();
+        double next = potential(dt);
         const double slack = 1e-15 * (1.0 + merit);  // round-off of the sum
         for (int halvings = 0; next > merit + slack && halvings < 10; ++halvings) {
           scale *= 0.5;
           s_ = previous_ + scale * settleStep_;  // between two postures within the limits
           if (model_.floatingBase()) base_ = Pose{exp(scale * dr) * start.R, start.p + scale * dp};
-          next = potential();
+          next = potential(dt);
         }
         if (next > merit + slack) {  // no step along the direction lowers it: stationary
           s_ = previous_;
@@ -692,19 +692,25 @@ class Retargeter {
   /// target of).
   Matrix3 bodyOrientation(int link) const { return data_.oMb[links_[link].body].R; }
 
-  /// Σ w_i P(R*_i, R_i) (+ ½ w ‖p* − p‖² with base position tracking) at the current posture,
-  /// the function whose stationary points are the step's fixed points (lie/rotation_error.hpp);
-  /// 0 for an error map without a potential.
-  double potential() noexcept {
+  /// Σ w_i K_i P(R*_i, R_i) (+ ½ w K ‖p* − p‖² with base position tracking) at the current
+  /// posture, K the gains of a step over dt: the function whose stationary points are the
+  /// step's fixed points, Σ w_i K_i J_iᵀ E_i = 0 (lie/rotation_error.hpp); 0 for an error map
+  /// without a potential.
+  double potential(double dt) noexcept {
     if constexpr (RotationErrorWithPotential<ErrorMap>) {
       forwardKinematics(model_, data_, base_, s_);
+      const double maxGain = 1.0 / dt;
       double sum = 0.0;
-      for (int i = 0; i < linkCount(); ++i)
-        if (links_[i].weight != 0.0)
-          sum += links_[i].weight * ErrorMap::potential(targetR_[i], bodyOrientation(i));
+      for (int i = 0; i < linkCount(); ++i) {
+        const ResolvedLink& link = links_[i];
+        if (link.weight != 0.0)
+          sum += link.weight * std::min(link.gain, maxGain) *
+                 ErrorMap::potential(targetR_[i], bodyOrientation(i));
+      }
       const BasePositionTracking& bp = options_.basePosition;
       if (bp.enabled && haveBasePositionTarget_)
-        sum += 0.5 * bp.weight * (basePositionTarget_ - base_.p).squaredNorm();
+        sum += 0.5 * bp.weight * std::min(bp.gain, maxGain) *
+               (basePositionTarget_ - base_.p).squaredNorm();
       return sum;
     } else {
       return 0.0;
