@@ -286,6 +286,27 @@ std::vector<std::pair<std::string, std::string>> sharedRobotMappings() {
           {"baxter/baxter.urdf", "baxter.yaml"}};
 }
 
+/// A shared robot loaded with its shipped mapping file (base mode as the file says).
+struct MappedRobot {
+  std::string config;
+  MappingFile file;
+  Model model;
+};
+std::vector<MappedRobot> loadSharedRobotMappings() {
+  std::vector<MappedRobot> out;
+  for (const auto& [urdf, config] : sharedRobotMappings()) {
+    MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
+    Model model = loadUrdf((test::sharedData() / "robots" / urdf).string(),
+                           file.floatingBase ? Base::Floating : Base::Fixed);
+    out.push_back({config, std::move(file), std::move(model)});
+  }
+  return out;
+}
+
+Motion cmuClip(const char* clip) {
+  return readBvh((test::sharedData() / "motions/bvh" / clip).string());
+}
+
 /// The streamed errors against the acceptance's static optimum: the same tick iterated 500
 /// times on the frame's targets held still, from the streamed posture.
 struct AgainstStaticOptimum {
@@ -362,14 +383,10 @@ TEST_CASE("Robots from CMU clips, --converge: each link within 0.5° of its fram
     WARN("../shared/data is absent: skipping the robots");
     return;
   }
-  const auto robots = test::sharedData() / "robots";
-  for (const auto& [urdf, config] : sharedRobotMappings()) {
-    const MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
-    const Model robot =
-        loadUrdf((robots / urdf).string(), file.floatingBase ? Base::Floating : Base::Fixed);
+  for (const auto& [config, file, robot] : loadSharedRobotMappings()) {
     for (const char* clip : {"02_01.bvh", "05_06.bvh", "05_14_daz.bvh", "10_02_daz.bvh",
                              "131_03.bvh", "13_26.bvh", "13_32_daz.bvh", "16_36_daz.bvh"}) {
-      const Motion motion = readBvh((test::sharedData() / "motions/bvh" / clip).string());
+      const Motion motion = cmuClip(clip);
       const AgainstStaticOptimum c = againstStaticOptimum(robot, file, motion, true, 25);
       std::printf(
           "%-12s %-14s --converge: %d/%d frames within 0.5 deg, worst excess %.4f deg where the "
@@ -393,13 +410,9 @@ TEST_CASE("Robots from CMU clips, one step per frame: against the static optimum
     WARN("../shared/data is absent: skipping the robots");
     return;
   }
-  const auto robots = test::sharedData() / "robots";
-  for (const auto& [urdf, config] : sharedRobotMappings()) {
-    const MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
-    const Model robot =
-        loadUrdf((robots / urdf).string(), file.floatingBase ? Base::Floating : Base::Fixed);
+  for (const auto& [config, file, robot] : loadSharedRobotMappings()) {
     for (const char* clip : {"13_26.bvh", "02_01.bvh", "10_02_daz.bvh", "131_03.bvh"}) {
-      const Motion motion = readBvh((test::sharedData() / "motions/bvh" / clip).string());
+      const Motion motion = cmuClip(clip);
       const AgainstStaticOptimum limited = againstStaticOptimum(robot, file, motion, false, 50);
       const AgainstStaticOptimum lifted =
           againstStaticOptimum(robot, file, motion, false, 50, 100.0);

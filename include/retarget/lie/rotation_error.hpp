@@ -9,7 +9,8 @@
 //                    monotone up to π and cheaper than the log.
 // Each map is also the gradient of a potential P(θ) of the angle θ between R* and R (dP/dθ =
 // |E|): turning R by a small world rotation ε changes P by −E·ε. The retargeting step's fixed
-// points are thus the stationary points of Σ w P, which Retargeter::settle() descends.
+// points are thus the stationary points of Σ w K P (K the links' gains), which
+// Retargeter::settle() descends.
 
 #include <cmath>
 #include <concepts>

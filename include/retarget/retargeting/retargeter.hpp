@@ -196,11 +196,7 @@ class Retargeter {
         status = step(1.0);  // dt only scales ν here; 1 s lets velocity limits pass big moves
         ++initializationIterations_;
         if (failed(status)) break;
-        double change = (s_ - previous_).lpNorm<Eigen::Infinity>();  // 0 without joints
-        if (model_.floatingBase())
-          change = std::max({change, (base_.p - previousBase.p).cwiseAbs().maxCoeff(),
-                             (base_.R - previousBase.R).cwiseAbs().maxCoeff()});
-        if (!(change > tolerance)) break;
+        if (!(movedSince(previousBase) > tolerance)) break;
       }
     }
     activeDepth_ = std::numeric_limits<int>::max();
@@ -364,10 +360,7 @@ class Retargeter {
       ++settleIterations_;
       if (s != Status::Ok) status = s;
       if (failed(s)) break;
-      double change = (s_ - previous_).lpNorm<Eigen::Infinity>();  // 0 without joints
-      if (model_.floatingBase())
-        change = std::max({change, (base_.p - start.p).cwiseAbs().maxCoeff(),
-                           (base_.R - start.R).cwiseAbs().maxCoeff()});
+      double change = movedSince(start);
       double scale = 1.0;
       if constexpr (RotationErrorWithPotential<ErrorMap>) {
         settleStep_ = s_ - previous_;
@@ -686,6 +679,16 @@ class Retargeter {
         omegaStar_[i] = heading_ * omegaRaw_[i];
       }
     }
+  }
+
+  /// The largest change of a coordinate since (previous_, base): max |Δs| (rad or m), and for a
+  /// floating base its position and rotation-matrix entries; 0 without joints.
+  double movedSince(const Pose& base) const {
+    double change = (s_ - previous_).lpNorm<Eigen::Infinity>();
+    if (model_.floatingBase())
+      change = std::max({change, (base_.p - base.p).cwiseAbs().maxCoeff(),
+                         (base_.R - base.R).cwiseAbs().maxCoeff()});
+    return change;
   }
 
   /// World orientation of the body that carries mapped link `link` (what targetR_ holds the
