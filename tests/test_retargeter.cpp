@@ -622,7 +622,11 @@ TEST_CASE("Damped least squares backend tracks a feasible motion", "[retargeter]
 
 TEST_CASE("The tree-sparse normal matrix equals the dense Σ w JᵀJ + λI", "[retargeter]") {
   // Guards the backward-pass assembly (subtree weights, ancestor pairs, mimic joints sharing a
-  // column, the base's angular block) against the textbook product of dense Jacobians.
+  // column, the base's angular block) against the textbook product of dense Jacobians; and,
+  // since H is not cleared between ticks when no column is shared, that every entry of its
+  // pattern is rewritten each tick: the second check follows a step where half the links were
+  // taken out of the cost (weight 0), so that joints with no weighted link below them must
+  // write zeros over the last tick's values.
   std::vector<Model> models = {humanoid(), humanoid(Base::Fixed)};
   for (const auto& r : test::sharedRobots()) models.push_back(loadUrdf(r.path.string(), r.base));
   for (const Model& model : models) {
@@ -636,31 +640,37 @@ TEST_CASE("The tree-sparse normal matrix equals the dense Σ w JᵀJ + λI", "[r
     Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map, options);
     const test::SmoothMotion motion(model, 23);
     rt.initialize(test::selfFrame(model, motion, map, 0.0));
-    rt.setTargets(test::selfFrame(model, motion, map, 0.3));
-    const Pose base = rt.basePose();
-    const Eigen::VectorXd s = rt.jointPositions();
-    const double dt = 0.01;
-    REQUIRE(rt.step(dt) == Status::Ok);
+    for (int round = 0; round < 2; ++round) {
+      CAPTURE(round);
+      if (round == 1)
+        for (int i = 1; i < rt.linkCount(); i += 2) rt.setLinkWeight(i, 0.0);
+      rt.setTargets(test::selfFrame(model, motion, map, 0.3 + 0.2 * round));
+      const Pose base = rt.basePose();
+      const Eigen::VectorXd s = rt.jointPositions();
+      const double dt = 0.01;
+      REQUIRE(rt.step(dt) == Status::Ok);
 
-    Data data(model);
-    forwardKinematics(model, data, base, s);
-    const int nv = model.nv();
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(nv, nv), J(3, nv);
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(nv);
-    for (int i = 0; i < rt.linkCount(); ++i) {
-      const int frame = rt.linkFrame(i);
-      Eigen::MatrixXd J6(6, nv);
-      frameJacobian(model, data, frame, J6);
-      J = J6.bottomRows(3);
-      const Matrix3 R = updateFramePlacement(model, data, frame).R;
-      const Vector3 y = log(rt.targetOrientation(i) * R.transpose()) / dt;  // deadbeat, end timing
-      H += map.links[i].weight * J.transpose() * J;
-      g -= map.links[i].weight * J.transpose() * y;
+      Data data(model);
+      forwardKinematics(model, data, base, s);
+      const int nv = model.nv();
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(nv, nv), J(3, nv);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(nv);
+      for (int i = 0; i < rt.linkCount(); ++i) {
+        const int frame = rt.linkFrame(i);
+        Eigen::MatrixXd J6(6, nv);
+        frameJacobian(model, data, frame, J6);
+        J = J6.bottomRows(3);
+        const Matrix3 R = updateFramePlacement(model, data, frame).R;
+        const Vector3 y =
+            log(rt.targetOrientation(i) * R.transpose()) / dt;  // deadbeat, end timing
+        H += rt.linkWeight(i) * J.transpose() * J;
+        g -= rt.linkWeight(i) * J.transpose() * y;
+      }
+      for (int k = 0; k < nv; ++k)
+        H(k, k) += k < model.baseDofs() ? options.baseRegularization : options.regularization;
+      CHECK((rt.qpProblem().H - H).cwiseAbs().maxCoeff() < 1e-12 * (1 + H.cwiseAbs().maxCoeff()));
+      CHECK((rt.qpProblem().g - g).cwiseAbs().maxCoeff() < 1e-9 * (1 + g.cwiseAbs().maxCoeff()));
     }
-    for (int k = 0; k < nv; ++k)
-      H(k, k) += k < model.baseDofs() ? options.baseRegularization : options.regularization;
-    CHECK((rt.qpProblem().H - H).cwiseAbs().maxCoeff() < 1e-12 * (1 + H.cwiseAbs().maxCoeff()));
-    CHECK((rt.qpProblem().g - g).cwiseAbs().maxCoeff() < 1e-9 * (1 + g.cwiseAbs().maxCoeff()));
   }
 }
 

@@ -575,6 +575,13 @@ class Retargeter {
       joint.ancestorsEnd = static_cast<int>(costAncestors_.size());
       costJoints_.push_back(joint);
     }
+    std::vector<char> taken(static_cast<std::size_t>(nv), 0);
+    costWritesOnce_ = true;
+    for (const CostJoint& joint : costJoints_) {
+      char& t = taken[static_cast<std::size_t>(joint.column)];
+      if (t) costWritesOnce_ = false;
+      t = 1;
+    }
     scaledAxis_.assign(static_cast<std::size_t>(model_.bodyCount()), Vector3::Zero());
     s_.setZero(model_.variableCount());
     previous_ = s_;
@@ -729,7 +736,10 @@ class Retargeter {
   void buildCost(double dt) noexcept {
     Eigen::MatrixXd& H = problem_.H;
     Eigen::VectorXd& g = problem_.g;
-    H.setZero();
+    // Without a column shared by two joints (mimic), every entry of H's pattern is written once
+    // below and the rest stays zero from set-up: no clearing of all n² entries each tick (iCub:
+    // 1 444 for about 500 written).
+    if (!costWritesOnce_) H.setZero();
     g.setZero();
     subtreeWeight_.setZero();
     subtreeTarget_.setZero();
@@ -751,37 +761,20 @@ class Retargeter {
       subtreeWeight_[parent] += subtreeWeight_[b];
       subtreeTarget_.col(parent) += subtreeTarget_.col(b);
     }
-    const bool floating = model_.floatingBase();
     for (const CostJoint& joint : costJoints_)
       scaledAxis_[joint.body] = model_.body(joint.body).multiplier * data_.axis[joint.body];
-    for (const CostJoint& joint : costJoints_) {
-      const int b = joint.body;
-      const double W = subtreeWeight_[b];
-      if (W == 0.0) continue;
-      const int cb = joint.column;
-      const Vector3& ab = scaledAxis_[b];
-      g[cb] -= ab.dot(subtreeTarget_.col(b));
-      H(cb, cb) += W * ab.squaredNorm();
-      for (int k = joint.ancestorsBegin; k < joint.ancestorsEnd; ++k) {
-        const CostAncestor& ancestor = costAncestors_[k];
-        const double h = W * ab.dot(scaledAxis_[ancestor.body]);
-        H(ancestor.column, cb) += h;
-        H(cb, ancestor.column) += h;
-      }
-      if (floating)  // the base's angular columns are e_k for every link
-        for (int k = 0; k < 3; ++k) {
-          H(3 + k, cb) += W * ab[k];
-          H(cb, 3 + k) += W * ab[k];
-        }
-    }
-    if (floating)
+    const int base = model_.baseDofs();
+    H.diagonal().head(base).setConstant(options_.baseRegularization);
+    H.diagonal().tail(model_.variableCount()).setConstant(options_.regularization);
+    if (costWritesOnce_)
+      addJointCost</*assign=*/true>(H, g);
+    else
+      addJointCost</*assign=*/false>(H, g);
+    if (model_.floatingBase())
       for (int k = 0; k < 3; ++k) {
         H(3 + k, 3 + k) += subtreeWeight_[0];
         g[3 + k] -= subtreeTarget_(k, 0);
       }
-    const int base = model_.baseDofs();
-    H.diagonal().head(base).array() += options_.baseRegularization;
-    H.diagonal().tail(model_.variableCount()).array() += options_.regularization;
     const BasePositionTracking& bp = options_.basePosition;
     if (bp.enabled && haveBasePositionTarget_) {
       // ṗ_B = v_B (world-aligned), the first three columns of ν.
@@ -792,6 +785,40 @@ class Retargeter {
         H(k, k) += bp.weight;
         g[k] -= bp.weight * y[k];
       }
+    }
+  }
+
+  /// The joints' part of buildCost, on H with its diagonal set. `assign`: each off-diagonal
+  /// entry is written once (costWritesOnce_), so it is set, not added to, including a zero for a
+  /// joint with no mapped link below it.
+  template <bool assign>
+  void addJointCost(Eigen::MatrixXd& H, Eigen::VectorXd& g) noexcept {
+    const bool floating = model_.floatingBase();
+    const auto put = [](double& entry, double value) {
+      if constexpr (assign)
+        entry = value;
+      else
+        entry += value;
+    };
+    for (const CostJoint& joint : costJoints_) {
+      const int b = joint.body;
+      const double W = subtreeWeight_[b];
+      if (!assign && W == 0.0) continue;
+      const int cb = joint.column;
+      const Vector3& ab = scaledAxis_[b];
+      g[cb] -= ab.dot(subtreeTarget_.col(b));
+      H(cb, cb) += W * ab.squaredNorm();
+      for (int k = joint.ancestorsBegin; k < joint.ancestorsEnd; ++k) {
+        const CostAncestor& ancestor = costAncestors_[k];
+        const double h = W * ab.dot(scaledAxis_[ancestor.body]);
+        put(H(ancestor.column, cb), h);
+        put(H(cb, ancestor.column), h);
+      }
+      if (floating)  // the base's angular columns are e_k for every link
+        for (int k = 0; k < 3; ++k) {
+          put(H(3 + k, cb), W * ab[k]);
+          put(H(cb, 3 + k), W * ab[k]);
+        }
     }
   }
 
@@ -966,6 +993,7 @@ class Retargeter {
   std::vector<CostJoint> costJoints_;
   std::vector<CostAncestor> costAncestors_;
   std::vector<Vector3> scaledAxis_;  // multiplier · world axis of each revolute joint's body
+  bool costWritesOnce_ = true;       // no two revolute joints share a column (buildCost)
   Eigen::VectorXd s_, previous_, nu_, meanNu_, settled_, settleStep_, errors_;
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
