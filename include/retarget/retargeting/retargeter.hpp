@@ -582,6 +582,9 @@ class Retargeter {
       if (t) costWritesOnce_ = false;
       t = 1;
     }
+    unitMultipliers_ = true;
+    for (const CostJoint& joint : costJoints_)
+      if (model_.body(joint.body).multiplier != 1.0) unitMultipliers_ = false;
     scaledAxis_.assign(static_cast<std::size_t>(model_.bodyCount()), Vector3::Zero());
     s_.setZero(model_.variableCount());
     previous_ = s_;
@@ -749,8 +752,10 @@ class Retargeter {
       const ResolvedLink& link = links_[i];
       if (link.weight == 0.0 || link.depth > activeDepth_) continue;
       Vector3 E = ErrorMap::error(targetR_[i], bodyOrientation(i));
-      const double norm = E.norm();
-      if (norm > errorClip_) E *= errorClip_ / norm;
+      if (errorClip_ < std::numeric_limits<double>::infinity()) {  // initialize() only
+        const double norm = E.norm();
+        if (norm > errorClip_) E *= errorClip_ / norm;
+      }
       const double K = std::min(link.gain, maxGain);
       const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
       subtreeWeight_[link.body] += link.weight;
@@ -761,15 +766,18 @@ class Retargeter {
       subtreeWeight_[parent] += subtreeWeight_[b];
       subtreeTarget_.col(parent) += subtreeTarget_.col(b);
     }
-    for (const CostJoint& joint : costJoints_)
-      scaledAxis_[joint.body] = model_.body(joint.body).multiplier * data_.axis[joint.body];
+    // The joints' axes, scaled by their mimic multipliers where any differs from 1.
+    if (!unitMultipliers_)
+      for (const CostJoint& joint : costJoints_)
+        scaledAxis_[joint.body] = model_.body(joint.body).multiplier * data_.axis[joint.body];
+    const std::vector<Vector3>& axes = unitMultipliers_ ? data_.axis : scaledAxis_;
     const int base = model_.baseDofs();
     H.diagonal().head(base).setConstant(options_.baseRegularization);
     H.diagonal().tail(model_.variableCount()).setConstant(options_.regularization);
     if (costWritesOnce_)
-      addJointCost</*assign=*/true>(H, g);
+      addJointCost</*assign=*/true>(axes, H, g);
     else
-      addJointCost</*assign=*/false>(H, g);
+      addJointCost</*assign=*/false>(axes, H, g);
     if (model_.floatingBase())
       for (int k = 0; k < 3; ++k) {
         H(3 + k, 3 + k) += subtreeWeight_[0];
@@ -792,7 +800,8 @@ class Retargeter {
   /// entry is written once (costWritesOnce_), so it is set, not added to, including a zero for a
   /// joint with no mapped link below it.
   template <bool assign>
-  void addJointCost(Eigen::MatrixXd& H, Eigen::VectorXd& g) noexcept {
+  void addJointCost(const std::vector<Vector3>& axes, Eigen::MatrixXd& H,
+                    Eigen::VectorXd& g) noexcept {
     const bool floating = model_.floatingBase();
     const auto put = [](double& entry, double value) {
       if constexpr (assign)
@@ -805,12 +814,12 @@ class Retargeter {
       const double W = subtreeWeight_[b];
       if (!assign && W == 0.0) continue;
       const int cb = joint.column;
-      const Vector3& ab = scaledAxis_[b];
+      const Vector3& ab = axes[b];
       g[cb] -= ab.dot(subtreeTarget_.col(b));
       H(cb, cb) += W * ab.squaredNorm();
       for (int k = joint.ancestorsBegin; k < joint.ancestorsEnd; ++k) {
         const CostAncestor& ancestor = costAncestors_[k];
-        const double h = W * ab.dot(scaledAxis_[ancestor.body]);
+        const double h = W * ab.dot(axes[ancestor.body]);
         put(H(ancestor.column, cb), h);
         put(H(cb, ancestor.column), h);
       }
@@ -994,6 +1003,7 @@ class Retargeter {
   std::vector<CostAncestor> costAncestors_;
   std::vector<Vector3> scaledAxis_;  // multiplier · world axis of each revolute joint's body
   bool costWritesOnce_ = true;       // no two revolute joints share a column (buildCost)
+  bool unitMultipliers_ = true;      // every revolute joint's multiplier is 1: scaledAxis_ unused
   Eigen::VectorXd s_, previous_, nu_, meanNu_, settled_, settleStep_, errors_;
   Pose base_;
   Matrix3 heading_ = Matrix3::Identity();
