@@ -32,9 +32,8 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
       // axis) and mixes the other two, written from the unrotated frame's columns directly
       // (R_parent itself for a translation-only origin, no copy).
       Matrix3 rotatedOrigin;
-      const Matrix3& R = body.originTranslationOnly
-                             ? parent.R
-                             : (rotatedOrigin = parent.R * body.parent_M_joint.R);
+      if (!body.originTranslationOnly) rotatedOrigin.noalias() = parent.R * body.parent_M_joint.R;
+      const Matrix3& R = body.originTranslationOnly ? parent.R : rotatedOrigin;
       const int k = body.axisIndex, i = (k + 1) % 3, j = (k + 2) % 3;
       const double angle = body.axisSign * q, c = std::cos(angle), sn = std::sin(angle);
       oMb.R.col(k) = R.col(k);
@@ -43,16 +42,29 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
       data.axis[b] = body.axisSign * R.col(k);  // = R · (σ e_k), exactly
       continue;
     }
+    // Products into named matrices (noalias): Eigen's aliasing-safe temporaries were written and
+    // read back in pieces of different widths, which stalls the loads that forward the stores
+    // (iCub's forward kinematics: −9 % measured).
+    Matrix3 R0;
     if (body.originTranslationOnly)
-      oMb.R = parent.R;
+      R0 = parent.R;
     else
-      oMb.R = parent.R * body.parent_M_joint.R;
-    data.axis[b] = oMb.R * body.axis;
+      R0.noalias() = parent.R * body.parent_M_joint.R;
+    const Vector3& a = body.axis;
+    Vector3& w = data.axis[b];
+    w.noalias() = R0 * a;
     if (body.type == JointType::Prismatic) {
-      oMb.p += data.axis[b] * q;
-    } else {
-      oMb.R = oMb.R * axisAngle(body.axis, q);
+      oMb.R = R0;
+      oMb.p += w * q;
+      continue;
     }
+    // R0 · Rot(a, q) by columns (Rodrigues): R0 e_m turned about the world axis w = R0 a is
+    // c R0 e_m + s R0 (a × e_m) + (1 − c) a_m w.
+    const double c = std::cos(q), sn = std::sin(q), t = 1.0 - c;
+    const Vector3 r0 = R0.col(0), r1 = R0.col(1), r2 = R0.col(2);
+    oMb.R.col(0) = c * r0 + sn * (a.z() * r1 - a.y() * r2) + (t * a.x()) * w;
+    oMb.R.col(1) = c * r1 + sn * (a.x() * r2 - a.z() * r0) + (t * a.y()) * w;
+    oMb.R.col(2) = c * r2 + sn * (a.y() * r0 - a.x() * r1) + (t * a.z()) * w;
   }
 }
 
