@@ -5,12 +5,15 @@
 #include <rapidcheck/catch.h>
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "retarget/lie/random.hpp"
 #include "retarget/lie/rotation_error.hpp"
+#include "retarget/lie/sin_cos.hpp"
 #include "retarget/lie/so3.hpp"
 
 using namespace retarget;
@@ -120,6 +123,43 @@ TEST_CASE("exp gives rotations and inverts log", "[lie]") {
     CHECK((r * axis - axis).norm() < 1e-12);  // the angle itself is lost to |w|'s round-off
   }
   CHECK(exp(Vector3(std::numeric_limits<double>::infinity(), 0, 0)).hasNaN());
+}
+
+TEST_CASE("sinCos agrees with libm", "[lie]") {
+  // Guards forward kinematics' vectorised sines and cosines (reduction by π/2 in three parts,
+  // the quadrant, the polynomials) against libm: arrays of any length, angles of every scale
+  // up to far beyond the reduction's range (libm's there), and non-finite ones.
+  rc::prop("within 2.3e-16 of std::sin and std::cos", [] {
+    auto rng = rngFromRapidCheck();
+    const int n = *rc::gen::inRange(0, 70);
+    const double scale = std::pow(10.0, uniformIn(rng, -12.0, 7.0));
+    std::vector<double> x(static_cast<std::size_t>(n)), s(x.size()), c(x.size());
+    for (double& v : x) v = uniformIn(rng, -scale, scale);
+    sinCos(x.data(), n, s.data(), c.data());
+    for (int i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      RC_ASSERT(std::abs(s[k] - std::sin(x[k])) <= 2.3e-16);
+      RC_ASSERT(std::abs(c[k] - std::cos(x[k])) <= 2.3e-16);
+    }
+  });
+  // Quadrant boundaries, where the reduction's k changes and r is near ±π/4, and special values.
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> x = {0.0, -0.0, 1e-300, -5e-324, inf, -inf, std::nan(""), 1e5, -1e5, 1e5 + 1};
+  for (int k = -40; k <= 40; ++k)
+    for (const double d : {-1e-15, 0.0, 1e-15})
+      x.push_back((k + 0.5) * kPi / 2 + d), x.push_back(k * kPi / 2 + d);
+  std::vector<double> s(x.size()), c(x.size());
+  sinCos(x.data(), static_cast<int>(x.size()), s.data(), c.data());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    CAPTURE(x[i]);
+    if (!std::isfinite(x[i])) {
+      CHECK(std::isnan(s[i]));
+      CHECK(std::isnan(c[i]));
+      continue;
+    }
+    CHECK(std::abs(s[i] - std::sin(x[i])) <= 2.3e-16);
+    CHECK(std::abs(c[i] - std::cos(x[i])) <= 2.3e-16);
+  }
 }
 
 TEST_CASE("quaternions: conversions round-trip and ±q are one rotation", "[lie]") {

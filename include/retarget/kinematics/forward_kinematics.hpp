@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "retarget/lie/sin_cos.hpp"
 #include "retarget/model/data.hpp"
 
 namespace retarget {
@@ -20,13 +21,19 @@ inline double jointPosition(const Body& body, const Eigen::Ref<const Eigen::Vect
 inline void forwardKinematics(const Model& model, Data& data, const Pose& world_M_base,
                               const Eigen::Ref<const Eigen::VectorXd>& s) {
   data.oMb[0] = world_M_base;
+  // Every joint's sine and cosine first, in one vectorised pass (libm, one call per joint, was
+  // 40 % of this function on iCub).
+  const int bodies = model.bodyCount();
+  double* angle = data.jointAngle.data();
+  for (int b = 1; b < bodies; ++b) angle[b] = jointPosition(model.body(b), s);
+  sinCos(angle + 1, bodies - 1, data.jointSin.data() + 1, data.jointCos.data() + 1);
   for (const int b : model.bodiesByDepth()) {
     const Body& body = model.body(b);
     const Pose& parent = data.oMb[body.parent];
     Pose& oMb = data.oMb[b];
     // Joint frame at zero position.
     oMb.p = parent.p + parent.R * body.parent_M_joint.p;
-    const double q = jointPosition(body, s);
+    const double q = angle[b], sinQ = data.jointSin[b], cosQ = data.jointCos[b];
     if (body.axisIndex >= 0 && body.type != JointType::Prismatic) {
       // The common case, axis σ e_k: (R_parent · R_joint) · R_k(σq) keeps column k (the world
       // axis) and mixes the other two, written from the unrotated frame's columns directly
@@ -35,7 +42,7 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
       if (!body.originTranslationOnly) rotatedOrigin.noalias() = parent.R * body.parent_M_joint.R;
       const Matrix3& R = body.originTranslationOnly ? parent.R : rotatedOrigin;
       const int k = body.axisIndex, i = (k + 1) % 3, j = (k + 2) % 3;
-      const double angle = body.axisSign * q, c = std::cos(angle), sn = std::sin(angle);
+      const double c = cosQ, sn = body.axisSign * sinQ;  // of the angle σ q
       oMb.R.col(k) = R.col(k);
       oMb.R.col(i) = c * R.col(i) + sn * R.col(j);
       oMb.R.col(j) = c * R.col(j) - sn * R.col(i);
@@ -60,7 +67,7 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
     }
     // R0 · Rot(a, q) by columns (Rodrigues): R0 e_m turned about the world axis w = R0 a is
     // c R0 e_m + s R0 (a × e_m) + (1 − c) a_m w.
-    const double c = std::cos(q), sn = std::sin(q), t = 1.0 - c;
+    const double c = cosQ, sn = sinQ, t = 1.0 - c;
     const Vector3 r0 = R0.col(0), r1 = R0.col(1), r2 = R0.col(2);
     oMb.R.col(0) = c * r0 + sn * (a.z() * r1 - a.y() * r2) + (t * a.x()) * w;
     oMb.R.col(1) = c * r1 + sn * (a.x() * r2 - a.z() * r0) + (t * a.y()) * w;
