@@ -8,8 +8,8 @@
 namespace retarget {
 
 /// s[i] = sin(x[i]) and c[i] = cos(x[i]) for i < n, within 2.3e-16 of libm (tests/test_so3.cpp).
-/// Angles beyond ±1e5 rad, and non-finite ones, go to libm. (The sign of a zero is not kept:
-/// sin(−0) is +0 here.)
+/// An array with an angle beyond ±1e5 rad, or a non-finite one, goes to libm. (The sign of a
+/// zero is not kept: sin(−0) is +0 here.) Vectorised by GCC at -O3; at -O2 a scalar loop.
 inline void sinCos(const double* x, int n, double* s, double* c) noexcept {
   // x = k π/2 + r with |r| ≤ π/4 (Cody–Waite: π/2 in three parts, the first two short enough
   // that their products with k are exact), then Taylor series of sin r and cos r to degree 17
@@ -26,10 +26,22 @@ inline void sinCos(const double* x, int n, double* s, double* c) noexcept {
                    c6 = 1.0 / 479001600, c7 = -1.0 / 87178291200, c8 = 1.0 / 20922789888000,
                    c9 = -1.0 / 6402373705728000;
   constexpr double limit = 1e5;
+  // The range check first, on its own: a comparison inside the loop below would keep GCC from
+  // vectorising it (an ordered comparison may trap on NaN, so it is not if-converted).
+  bool inRange = true;
+  for (int i = 0; i < n; ++i) inRange &= std::abs(x[i]) <= limit;
+  if (!inRange) {  // rare: a huge or non-finite angle
+    for (int i = 0; i < n; ++i) {
+      s[i] = std::sin(x[i]);
+      c[i] = std::cos(x[i]);
+    }
+    return;
+  }
+  // No condition in the loop: the quadrant picks and signs the two series by arithmetic with
+  // exact 0/1 factors.
   for (int i = 0; i < n; ++i) {
-    // Out of range (or NaN): a harmless 0 here (no int conversion of a huge value), libm below.
-    const double v = std::abs(x[i]) <= limit ? x[i] * twoOverPi : 0.0;
-    const int quadrant = static_cast<int>(v + (v >= 0.0 ? 0.5 : -0.5));
+    const double v = x[i] * twoOverPi;
+    const int quadrant = static_cast<int>(v + std::copysign(0.5, v));
     const double k = quadrant;
     const double r = ((x[i] - k * p1) - k * p2) - k * p3;
     const double r2 = r * r;
@@ -41,15 +53,12 @@ inline void sinCos(const double* x, int n, double* s, double* c) noexcept {
         1.0 - 0.5 * r2 +
         r2 * r2 *
             (c2 + r2 * (c3 + r2 * (c4 + r2 * (c5 + r2 * (c6 + r2 * (c7 + r2 * (c8 + r2 * c9)))))));
-    const int m = quadrant & 3;
-    s[i] = m == 0 ? sr : m == 1 ? cr : m == 2 ? -sr : -cr;
-    c[i] = m == 0 ? cr : m == 1 ? -sr : m == 2 ? -cr : sr;
+    // Quadrant m = k mod 4: sin x = (sr, cr, −sr, −cr)[m], cos x = (cr, −sr, −cr, sr)[m].
+    const double swap = quadrant & 1, negateSin = (quadrant >> 1) & 1,
+                 negateCos = ((quadrant + 1) >> 1) & 1;
+    s[i] = (1.0 - 2.0 * negateSin) * (swap * cr + (1.0 - swap) * sr);
+    c[i] = (1.0 - 2.0 * negateCos) * (swap * sr + (1.0 - swap) * cr);
   }
-  for (int i = 0; i < n; ++i)
-    if (!(std::abs(x[i]) <= limit)) {
-      s[i] = std::sin(x[i]);
-      c[i] = std::cos(x[i]);
-    }
 }
 
 }  // namespace retarget
