@@ -108,7 +108,10 @@ void stepBenchmark(benchmark::State& state, const Robot& robot) {
   for (int k = 0; k < 2000; ++k) {
     rt.setTargets(stream.frame(++tick));
     rt.step(kDt);
-    for (const BoundState b : rt.qpSolution().bounds) activeBounds += b != BoundState::Free;
+    // Bounds the QP found active (not the variables the retargeter fixed: an idle base
+    // translation, lower == upper == 0).
+    for (const BoundState b : rt.qpSolution().bounds)
+      activeBounds += b == BoundState::Lower || b == BoundState::Upper;
     iterations += rt.qpSolution().iterations;
     if constexpr (requires { rt.backend().starts(); }) restarts += rt.backend().starts() - 1;
     ticks += 1;

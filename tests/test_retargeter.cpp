@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 #include "allocation_counter.hpp"
 #include "retarget/constraints/base_velocity_limits.hpp"
@@ -670,6 +671,39 @@ TEST_CASE("The tree-sparse normal matrix equals the dense Σ w JᵀJ + λI", "[r
         H(k, k) += k < model.baseDofs() ? options.baseRegularization : options.regularization;
       CHECK((rt.qpProblem().H - H).cwiseAbs().maxCoeff() < 1e-12 * (1 + H.cwiseAbs().maxCoeff()));
       CHECK((rt.qpProblem().g - g).cwiseAbs().maxCoeff() < 1e-9 * (1 + g.cwiseAbs().maxCoeff()));
+    }
+  }
+}
+
+TEST_CASE("An idle base translation is fixed at its optimum, 0", "[retargeter]") {
+  // Guards the shortcut that fixes the base's linear velocity at 0 when nothing couples it (no
+  // base position target, no rows): the step's ν must be the optimum of the problem with those
+  // three variables free, solved by a fresh QP; with a position target they must stay free.
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 5);
+  RetargeterOptions tracking;
+  tracking.basePosition.enabled = true;
+  tracking.basePosition.segment = 0;  // the root link (selfMap)
+  for (const bool track : {false, true}) {
+    CAPTURE(track);
+    DefaultRetargeter rt(model, map, track ? tracking : RetargeterOptions{});
+    rt.initialize(test::selfFrame(model, motion, map, 0.0));
+    for (int k = 1; k <= 20; ++k) {
+      rt.setTargets(test::selfFrame(model, motion, map, 0.05 * k));
+      REQUIRE(rt.step(0.01) == Status::Ok);
+      QpProblem free = rt.qpProblem();
+      for (int i = 0; i < 3; ++i) {
+        CHECK((free.lower[i] == free.upper[i]) == !track);
+        free.lower[i] = -std::numeric_limits<double>::infinity();
+        free.upper[i] = std::numeric_limits<double>::infinity();
+      }
+      ActiveSet qp(free.variables(), free.inequalities(), free.equalities());
+      QpSolution solution(free.variables(), free.inequalities(), free.equalities());
+      REQUIRE(qp.solve(free, solution) == QpStatus::Optimal);
+      CHECK((solution.x - rt.velocity()).cwiseAbs().maxCoeff() <
+            1e-10 * (1 + solution.x.cwiseAbs().maxCoeff()));
+      if (!track) CHECK(rt.velocity().head<3>().isZero(0.0));
     }
   }
 }

@@ -941,6 +941,17 @@ class Retargeter {
         c.apply(context, problem_, block.first);
     };
     std::apply([&](auto&... c) { (applyOne(c), ...); }, constraints_);
+    // The base's linear velocity with no base position target and no rows (which could involve
+    // it): its block of H is λ_B I, coupled to nothing, with g = 0 there, so its optimum is 0.
+    // Fixed at 0 it leaves the QP's free set: three columns fewer to factor and solve for, the
+    // same solution.
+    if constexpr (!((Constraints::needsRows || WritesEqualityRows<Constraints>) || ...))
+      if (model_.floatingBase() && !(options_.basePosition.enabled && haveBasePositionTarget_))
+        for (int k = 0; k < 3; ++k)
+          if (problem_.lower[k] <= 0.0 && problem_.upper[k] >= 0.0) {
+            problem_.lower[k] = 0.0;
+            problem_.upper[k] = 0.0;
+          }
   }
 
   void integrate(double dt) noexcept {
