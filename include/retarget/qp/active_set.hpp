@@ -493,18 +493,28 @@ class ActiveSet {
   /// x ← L⁻ᵀ x, by rows of L: x_j is final once the rows below it are applied, and row j then
   /// updates every x_i, i < j, independently. The column form (one dot product per x_j) waits
   /// on each dot product's horizontal sum in turn, measured twice as slow as the forward solve.
+  /// Two rows per pass: rows j − 1 and j of a column of L are adjacent in memory, and each x_i
+  /// is loaded and stored once for both.
   template <class Vector>
   void solveLowerTransposed(Vector&& x) const noexcept {
     const int n = static_cast<int>(x.size());
     const Eigen::Index stride = L_.outerStride();
     double* xs = x.data();
-    for (int j = n - 1; j >= 0; --j) {
+    int j = n - 1;
+    for (; j >= 1; j -= 2) {
+      const double* row =
+          L_.data() + j;  // L(j, i) = row[i · stride], L(j − 1, i) = row[i · stride − 1]
       const double xj = xs[j] * invDiagonal_[j];
       xs[j] = xj;
-      if (xj == 0.0) continue;
-      const double* row = L_.data() + j;  // L(j, i) = row[i · stride]
-      for (int i = 0; i < j; ++i) xs[i] -= row[i * stride] * xj;
+      const double xp = (xs[j - 1] - row[(j - 1) * stride] * xj) * invDiagonal_[j - 1];
+      xs[j - 1] = xp;
+      if (xj == 0.0 && xp == 0.0) continue;
+      for (int i = 0; i < j - 1; ++i) {
+        const double* l = row + i * stride;
+        xs[i] = (xs[i] - l[0] * xj) - l[-1] * xp;  // the one-row order: the same rounding
+      }
     }
+    if (j == 0) xs[0] *= invDiagonal_[0];
   }
 
   double boundSign(int i) const { return state_[i] == BoundState::Upper ? 1.0 : -1.0; }
