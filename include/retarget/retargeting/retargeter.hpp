@@ -613,10 +613,10 @@ class Retargeter {
     // A fixed base also takes the person's turning out (LinkMap::turnSegment). left_ folds
     // turn · world_R_human (one product per frame, not per link). The three factors are
     // composed as quaternions (two products of 16 multiplications, one conversion), not matrices.
-    rawR_[i] = (leftQ_ * I_q_H * links_[i].H_q_B).toRotationMatrix();
-    const double speed = I_omega_H.norm();
-    const double scale =
-        speed > options_.maxAngularVelocity ? options_.maxAngularVelocity / speed : 1.0;
+    // (left_ is the identity for a floating base fed from a z-up world, as Xsens MVN's is.)
+    rawR_[i] = ((leftIsIdentity_ ? I_q_H : leftQ_ * I_q_H) * links_[i].H_q_B).toRotationMatrix();
+    const double speed2 = I_omega_H.squaredNorm(), maxSpeed = options_.maxAngularVelocity;
+    const double scale = speed2 > maxSpeed * maxSpeed ? maxSpeed / std::sqrt(speed2) : 1.0;
     // turn · (W ω − ω_turn) = left ω − ω_turn: the turn is about z, which it keeps.
     omegaRaw_[i] = left_ * (scale * I_omega_H) - turnRate_;
     if (headingIsIdentity_) {
@@ -653,6 +653,7 @@ class Retargeter {
   void setLeft(const Matrix3& left) noexcept {
     left_ = left;
     leftQ_ = Quaternion(left).normalized();
+    leftIsIdentity_ = left == Matrix3::Identity();
   }
 
   std::string firstInvalidTarget() const {
@@ -1022,6 +1023,7 @@ class Retargeter {
   Matrix3 left_ =
       Matrix3::Identity();  // fixed base: the person's turning, undone, · world_R_human_
   Quaternion leftQ_ = Quaternion::Identity();  // left_
+  bool leftIsIdentity_ = true;                 // left_ == I exactly: no product
   bool headingIsIdentity_ = true;
   Vector3 turnRate_ = Vector3::Zero();
   std::vector<Matrix3> rawR_, targetR_;  // of the links' bodies: I_R_H · H_R_B; heading_ · that
