@@ -159,6 +159,32 @@ TEST_CASE("FK and Jacobians agree with KDL and finite differences on every robot
   }
 }
 
+TEST_CASE("FK of rotations only: the same rotations and axes, positions untouched",
+          "[kinematics]") {
+  // Guards KinematicsScope::Rotations (the retargeter's step without position-reading
+  // constraints): bit-identical rotations and axes to the full pass on every robot, and the
+  // positions left as they were (no partial write).
+  for (const auto& robot : test::allRobots()) {
+    CAPTURE(robot.name);
+    const Model model = loadUrdf(robot.path.string(), robot.base);
+    Data full(model), rotations(model);
+    std::mt19937_64 rng(7);
+    for (int trial = 0; trial < 20; ++trial) {
+      const Eigen::VectorXd s = test::randomJoints(model, rng);
+      const Pose base = randomBase(rng);
+      for (Pose& pose : rotations.oMb) pose.p = Vector3(1.5, -2.5, 3.5);
+      forwardKinematics(model, full, base, s);
+      forwardKinematics<KinematicsScope::Rotations>(model, rotations, base, s);
+      for (int b = 0; b < model.bodyCount(); ++b) {
+        CAPTURE(b);
+        CHECK(rotations.oMb[b].R == full.oMb[b].R);
+        CHECK(rotations.axis[b] == full.axis[b]);
+        if (b > 0) CHECK(rotations.oMb[b].p == Vector3(1.5, -2.5, 3.5));
+      }
+    }
+  }
+}
+
 TEST_CASE("CoM equals the mass-weighted sum over links; its Jacobian matches differences",
           "[kinematics][com]") {
   for (const auto& robot : test::allRobots()) {

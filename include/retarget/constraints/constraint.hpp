@@ -20,7 +20,10 @@
 //     dual iterations rediscover every tick and which is degenerate (both sides active);
 //   - optionally `void project(Eigen::VectorXd& s) const noexcept`, called on the joint
 //     coordinates after integration (position limits use it to remove the last ulp of
-//     round-off, so that outputs never leave the limits).
+//     round-off, so that outputs never leave the limits);
+//   - optionally `static constexpr bool readsBodyPositions = false` for a constraint that reads
+//     no body position from the context's Data (joint or base velocities only): when every
+//     constraint says so, the retargeter's forward kinematics skips the positions.
 
 #include <Eigen/Core>
 #include <concepts>
@@ -111,6 +114,18 @@ struct FrameNames : ModelNames {
     for (const Frame& f : model.frames()) names_.push_back(f.name);
   }
 };
+
+/// Whether constraint C reads the bodies' world positions from the context's Data (a foot's
+/// sole, the centre of mass). A constraint that does not declares
+/// `static constexpr bool readsBodyPositions = false`, and a Retargeter whose constraints all do
+/// so skips them in its forward kinematics; undeclared, they are computed.
+template <class C>
+constexpr bool readsBodyPositions() {
+  if constexpr (requires { C::readsBodyPositions; })
+    return C::readsBodyPositions;
+  else
+    return true;
+}
 
 /// Tightens bound i of the problem to [lower, upper] ∩ its current bounds.
 inline void tightenBounds(QpProblem& problem, int i, double lower, double upper) noexcept {

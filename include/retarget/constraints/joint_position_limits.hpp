@@ -17,6 +17,7 @@ namespace retarget {
 class JointPositionLimits {
  public:
   static constexpr bool needsRows = false;
+  static constexpr bool readsBodyPositions = false;  // no body pose: velocities only
 
   /// Limits from the model (continuous joints: none).
   explicit JointPositionLimits(const Model& model)

@@ -17,6 +17,7 @@ namespace retarget {
 class JointVelocityLimits {
  public:
   static constexpr bool needsRows = false;
+  static constexpr bool readsBodyPositions = false;  // no body pose: velocities only
   /// For joints whose model gives no velocity limit: 4π rad/s (or m/s), beyond human speed.
   static constexpr double kDefaultLimit = 4.0 * kPi;
 

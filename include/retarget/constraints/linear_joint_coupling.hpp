@@ -20,6 +20,7 @@ namespace retarget {
 class LinearJointCoupling {
  public:
   static constexpr bool needsRows = true;
+  static constexpr bool readsBodyPositions = false;  // no body pose: velocities only
 
   explicit LinearJointCoupling(const Model& model) : joints_(model) {}
 

@@ -16,10 +16,17 @@ inline double jointPosition(const Body& body, const Eigen::Ref<const Eigen::Vect
   return body.multiplier * s[body.variable] + body.offset;
 }
 
+/// What forwardKinematics computes: the bodies' world poses, or their world rotations only
+/// (and the joint axes, in both), which is all that orientation targets and joint-space
+/// constraints read; the positions then keep their last values. (iCub: −13 % without them.)
+enum class KinematicsScope { Poses, Rotations };
+
 /// World poses of all bodies and world joint axes. `world_M_base` is the base pose (for a fixed
 /// base, where the robot is mounted; usually identity). `s` has model.variableCount() entries.
+template <KinematicsScope scope = KinematicsScope::Poses>
 inline void forwardKinematics(const Model& model, Data& data, const Pose& world_M_base,
                               const Eigen::Ref<const Eigen::VectorXd>& s) {
+  constexpr bool positions = scope == KinematicsScope::Poses;
   data.oMb[0] = world_M_base;
   // Every joint's sine and cosine first, in one vectorised pass (libm, one call per joint, was
   // 40 % of this function on iCub).
@@ -32,7 +39,7 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
     const Pose& parent = data.oMb[body.parent];
     Pose& oMb = data.oMb[b];
     // Joint frame at zero position.
-    oMb.p = parent.p + parent.R * body.parent_M_joint.p;
+    if constexpr (positions) oMb.p = parent.p + parent.R * body.parent_M_joint.p;
     const double q = angle[b], sinQ = data.jointSin[b], cosQ = data.jointCos[b];
     if (body.axisIndex >= 0 && body.type != JointType::Prismatic) {
       // The common case, axis σ e_k: (R_parent · R_joint) · R_k(σq) keeps column k (the world
@@ -62,7 +69,7 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
     w.noalias() = R0 * a;
     if (body.type == JointType::Prismatic) {
       oMb.R = R0;
-      oMb.p += w * q;
+      if constexpr (positions) oMb.p += w * q;
       continue;
     }
     // R0 · Rot(a, q) by columns (Rodrigues): R0 e_m turned about the world axis w = R0 a is

@@ -399,7 +399,7 @@ class Retargeter {
   /// Angle (rad) between each mapped link's orientation at the current output and its current
   /// target; recomputes forward kinematics (about as costly as that).
   const Eigen::VectorXd& trackingErrors() noexcept {
-    forwardKinematics(model_, data_, base_, s_);
+    forwardKinematics<KinematicsScope::Rotations>(model_, data_, base_, s_);
     for (int i = 0; i < linkCount(); ++i)
       errors_[i] = angleBetween(targetR_[i], bodyOrientation(i));  // the same angle as the link's
     return errors_;
@@ -712,7 +712,7 @@ class Retargeter {
   /// without a potential.
   double potential(double dt) noexcept {
     if constexpr (RotationErrorWithPotential<ErrorMap>) {
-      forwardKinematics(model_, data_, base_, s_);
+      forwardKinematics<KinematicsScope::Rotations>(model_, data_, base_, s_);
       const double maxGain = 1.0 / dt;
       double sum = 0.0;
       for (int i = 0; i < linkCount(); ++i) {
@@ -839,8 +839,14 @@ class Retargeter {
     return K >= maxGain ? 0.0 : 1.0 - K * dt;
   }
 
+  // Orientation targets read rotations only; body positions are computed for the constraints
+  // that read them.
+  static constexpr KinematicsScope kKinematics = (readsBodyPositions<Constraints>() || ...)
+                                                     ? KinematicsScope::Poses
+                                                     : KinematicsScope::Rotations;
+
   Status substep(double dt) noexcept {
-    forwardKinematics(model_, data_, base_, s_);
+    forwardKinematics<kKinematics>(model_, data_, base_, s_);
     buildCost(dt);
     applyConstraints(dt);
     qpStatus_ = backend_.solve(problem_, solution_);
