@@ -26,6 +26,7 @@
 //     constraint says so, the retargeter's forward kinematics skips the positions.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <concepts>
 #include <string>
 #include <utility>
@@ -128,9 +129,11 @@ constexpr bool readsBodyPositions() {
 }
 
 /// Tightens bound i of the problem to [lower, upper] ∩ its current bounds.
+/// (std::max and std::min, not branches: the constraints' loops then vectorise; a NaN argument
+/// leaves the bound as it was, as a comparison would.)
 inline void tightenBounds(QpProblem& problem, int i, double lower, double upper) noexcept {
-  if (lower > problem.lower[i]) problem.lower[i] = lower;
-  if (upper < problem.upper[i]) problem.upper[i] = upper;
+  problem.lower[i] = std::max(problem.lower[i], lower);
+  problem.upper[i] = std::min(problem.upper[i], upper);
 }
 
 }  // namespace retarget
