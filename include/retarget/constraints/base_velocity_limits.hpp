@@ -15,7 +15,7 @@ namespace retarget {
 class BaseVelocityLimits {
  public:
   static constexpr bool needsRows = false;
-  static constexpr bool readsBodyPositions = false;  // no body pose: velocities only
+  static constexpr bool readsBodyPositions = false;  // joint coordinates and ν only
 
   /// Defaults: 3 m/s and 2π rad/s per component, well above a person's pelvis.
   explicit BaseVelocityLimits(const Model& model, double linear = 3.0, double angular = 2.0 * kPi)

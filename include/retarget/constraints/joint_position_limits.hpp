@@ -17,7 +17,7 @@ namespace retarget {
 class JointPositionLimits {
  public:
   static constexpr bool needsRows = false;
-  static constexpr bool readsBodyPositions = false;  // no body pose: velocities only
+  static constexpr bool readsBodyPositions = false;  // joint coordinates and ν only
 
   /// Limits from the model (continuous joints: none).
   explicit JointPositionLimits(const Model& model)

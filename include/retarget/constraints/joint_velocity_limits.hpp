@@ -17,7 +17,7 @@ namespace retarget {
 class JointVelocityLimits {
  public:
   static constexpr bool needsRows = false;
-  static constexpr bool readsBodyPositions = false;  // no body pose: velocities only
+  static constexpr bool readsBodyPositions = false;  // joint coordinates and ν only
   /// For joints whose model gives no velocity limit: 4π rad/s (or m/s), beyond human speed.
   static constexpr double kDefaultLimit = 4.0 * kPi;
 

@@ -20,7 +20,7 @@ namespace retarget {
 class LinearJointCoupling {
  public:
   static constexpr bool needsRows = true;
-  static constexpr bool readsBodyPositions = false;  // no body pose: velocities only
+  static constexpr bool readsBodyPositions = false;  // joint coordinates and ν only
 
   explicit LinearJointCoupling(const Model& model) : joints_(model) {}
 

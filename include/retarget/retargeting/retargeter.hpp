@@ -575,16 +575,16 @@ class Retargeter {
       joint.ancestorsEnd = static_cast<int>(costAncestors_.size());
       costJoints_.push_back(joint);
     }
+    // What buildCost may skip: clearing H (no column shared by two joints) and scaling the axes
+    // (every multiplier 1); mimic joints do both.
     std::vector<char> taken(static_cast<std::size_t>(nv), 0);
-    costWritesOnce_ = true;
+    costWritesOnce_ = unitMultipliers_ = true;
     for (const CostJoint& joint : costJoints_) {
       char& t = taken[static_cast<std::size_t>(joint.column)];
       if (t) costWritesOnce_ = false;
       t = 1;
-    }
-    unitMultipliers_ = true;
-    for (const CostJoint& joint : costJoints_)
       if (model_.body(joint.body).multiplier != 1.0) unitMultipliers_ = false;
+    }
     scaledAxis_.assign(static_cast<std::size_t>(model_.bodyCount()), Vector3::Zero());
     s_.setZero(model_.variableCount());
     previous_ = s_;
@@ -799,7 +799,7 @@ class Retargeter {
 
   /// The joints' part of buildCost, on H with its diagonal set. `assign`: each off-diagonal
   /// entry is written once (costWritesOnce_), so it is set, not added to, including a zero for a
-  /// joint with no mapped link below it.
+  /// joint with no weighted link below it (W = 0).
   template <bool assign>
   void addJointCost(const std::vector<Vector3>& axes, Eigen::MatrixXd& H,
                     Eigen::VectorXd& g) noexcept {
@@ -813,7 +813,6 @@ class Retargeter {
     for (const CostJoint& joint : costJoints_) {
       const int b = joint.body;
       const double W = subtreeWeight_[b];
-      if (!assign && W == 0.0) continue;
       const int cb = joint.column;
       const Vector3& ab = axes[b];
       g[cb] -= ab.dot(subtreeTarget_.col(b));
