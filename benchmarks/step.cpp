@@ -3,8 +3,10 @@
 // own motion through a seeded sum of sinusoids whose swing exceeds the joint limits by a fifth,
 // so that limits are active on a share of the ticks and the active set changes as a suit
 // stream's does. Variants: the error map (skewvee, quaternion; default log), the backend
-// (dls: damped least squares, clamped), and balance (FootContact and CenterOfMassSupport with
-// both feet in stance, the base turning and swaying in place instead of travelling).
+// (dls: damped least squares, clamped; dense: ActiveSet on the dense H instead of the tree
+// solver the default takes for bounds-only problems), and balance (FootContact and
+// CenterOfMassSupport with both feet in stance, the base turning and swaying in place instead of
+// travelling).
 
 #include <random>
 #include <utility>
@@ -86,12 +88,12 @@ class TargetStream {
 };
 
 template <class ErrorMap, class Backend>
-void stepBenchmark(benchmark::State& state, const Robot& robot) {
+void stepBenchmark(benchmark::State& state, const Robot& robot, const RetargeterOptions& options) {
   const Model model = loadUrdf(robot.urdf.string(), robot.base);
   LinkMap map;
   for (const std::string& link : robot.mappedLinks) map.add(link, link);
   TargetStream stream(model, map);
-  Retargeter<ErrorMap, Backend, JointPositionLimits, JointVelocityLimits> rt(model, map);
+  Retargeter<ErrorMap, Backend, JointPositionLimits, JointVelocityLimits> rt(model, map, options);
   rt.initialize(stream.frame(0));
   std::size_t tick = 0;
   const HumanFrame* next = nullptr;
@@ -113,7 +115,8 @@ void stepBenchmark(benchmark::State& state, const Robot& robot) {
     for (const BoundState b : rt.qpSolution().bounds)
       activeBounds += b == BoundState::Lower || b == BoundState::Upper;
     iterations += rt.qpSolution().iterations;
-    if constexpr (requires { rt.backend().starts(); }) restarts += rt.backend().starts() - 1;
+    if constexpr (requires { rt.backend().starts(); })
+      if (!rt.usesTreeSolver()) restarts += rt.backend().starts() - 1;
     ticks += 1;
   }
   state.counters["nv"] = model.nv();
@@ -122,6 +125,7 @@ void stepBenchmark(benchmark::State& state, const Robot& robot) {
   state.counters["qp_iterations"] = iterations / ticks;
   state.counters["not_ok"] = failures;
   state.counters["qp_restarts"] = restarts / ticks;  // extra factorisations per tick
+  state.counters["tree"] = rt.usesTreeSolver();
 }
 
 /// The soles of the robots whose balance is benchmarked (as in their configs/).
@@ -180,9 +184,11 @@ void balanceBenchmark(benchmark::State& state, const Robot& robot) {
 }
 
 template <class ErrorMap, class Backend>
-void add(const std::string& name, const Robot& robot) {
-  benchmark::RegisterBenchmark(
-      name.c_str(), [robot](benchmark::State& st) { stepBenchmark<ErrorMap, Backend>(st, robot); })
+void add(const std::string& name, const Robot& robot, RetargeterOptions options = {}) {
+  benchmark::RegisterBenchmark(name.c_str(),
+                               [robot, options](benchmark::State& st) {
+                                 stepBenchmark<ErrorMap, Backend>(st, robot, options);
+                               })
       ->UseManualTime()
       ->Unit(benchmark::kMicrosecond);
 }
@@ -194,6 +200,9 @@ const bool registered = [] {
       add<SkewVee, ActiveSet>("step/" + robot.name + "/skewvee", robot);
       add<QuaternionError, ActiveSet>("step/" + robot.name + "/quaternion", robot);
       add<LogMap, DampedLeastSquares>("step/" + robot.name + "/dls", robot);
+      RetargeterOptions dense;
+      dense.treeSolver = false;
+      add<LogMap, ActiveSet>("step/" + robot.name + "/dense", robot, dense);
     }
     if (!solesOf(robot.name).empty())
       benchmark::RegisterBenchmark(("step/" + robot.name + "/balance").c_str(),

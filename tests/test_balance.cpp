@@ -380,28 +380,38 @@ TEST_CASE("Foot contact: an impossible correction holds the feet still", "[balan
 
 // Guards the safe answer to an iteration limit: an unfinished iterate is not integrated (a free
 // variable such as the base's could be anywhere); the posture is held and ν is 0.
+// Both solvers of a bounds-only step: the tree solver (the default) and the dense ActiveSet.
 TEST_CASE("Retargeter: an iteration limit holds the posture", "[balance]") {
   const Model model = humanoid();
   const LinkMap map = test::selfMap(model);
-  DefaultRetargeter rt(model, map);
-  Wander wander(model, map);
-  rt.initialize(wander.still);
-  rt.backend().options.maxIterations = 1;
-  rt.backend().options.warmStart = false;
-  int limited = 0;
-  for (int k = 0; k < 50; ++k) {
-    rt.setTargets(wander.next(2.5));  // far beyond the limits: many bounds to add
-    const Eigen::VectorXd before = rt.jointPositions();
-    const Pose base = rt.basePose();
-    const Status status = rt.step(0.01);
-    if (status != Status::IterationLimit) continue;
-    ++limited;
-    CHECK(rt.jointPositions() == before);
-    CHECK(rt.basePose().p == base.p);
-    CHECK(rt.velocity().isZero(0.0));
+  for (const bool tree : {true, false}) {
+    CAPTURE(tree);
+    RetargeterOptions options;
+    options.treeSolver = tree;
+    DefaultRetargeter rt(model, map, options);
+    REQUIRE(rt.usesTreeSolver() == tree);
+    Wander wander(model, map);
+    rt.initialize(wander.still);
+    rt.backend().options.maxIterations = 1;
+    rt.backend().options.warmStart = false;
+    rt.treeBackend().options.maxIterations = 1;
+    rt.treeBackend().options.warmStart = false;
+    int limited = 0;
+    for (int k = 0; k < 50; ++k) {
+      rt.setTargets(wander.next(2.5));  // far beyond the limits: many bounds to add
+      const Eigen::VectorXd before = rt.jointPositions();
+      const Pose base = rt.basePose();
+      const Status status = rt.step(0.01);
+      if (status != Status::IterationLimit) continue;
+      ++limited;
+      CHECK(rt.jointPositions() == before);
+      CHECK(rt.basePose().p == base.p);
+      CHECK(rt.velocity().isZero(0.0));
+    }
+    std::printf("iteration limit of 1 (%s): %d of 50 steps held\n", tree ? "tree" : "dense",
+                limited);
+    CHECK(limited > 0);
   }
-  std::printf("iteration limit of 1: %d of 50 steps held\n", limited);
-  CHECK(limited > 0);
 }
 
 // ------------------------------------------------------------------ the contact schedule

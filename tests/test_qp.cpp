@@ -1,6 +1,8 @@
 // The QP backends. ActiveSet is checked by optimality residuals (KKT), not stored answers, on
 // random problems up to condition 1e8; against brute-force enumeration of active sets for
 // n ≤ 6; warm against cold; on infeasible and degenerate sets; and for zero heap allocations.
+// TreeActiveSet is checked the same ways on random tree problems, through their dense form,
+// which is itself checked against the tree's cost evaluated body by body.
 
 #include <rapidcheck/catch.h>
 #include <catch2/catch.hpp>
@@ -12,6 +14,7 @@
 #include "qp_problems.hpp"
 #include "retarget/qp/active_set.hpp"
 #include "retarget/qp/damped_least_squares.hpp"
+#include "retarget/qp/tree_active_set.hpp"
 
 using namespace retarget;
 
@@ -402,6 +405,183 @@ TEST_CASE("DampedLeastSquares: the unconstrained optimum, clamped", "[qp]") {
   CHECK((s.x - unconstrained.cwiseMax(p.lower).cwiseMin(p.upper)).cwiseAbs().maxCoeff() < 1e-9);
 }
 
+// ------------------------------------------------------------------ TreeActiveSet
+
+namespace {
+
+/// The tree QP's objective at x, evaluated as its definition reads (tree_problem.hpp): each
+/// body's ω by walking up to the root, then Σ_b ½ W‖ω‖² − Yᵀω + Σ_i ½ d x² + c x.
+double treeObjective(const TreeQpProblem& p, const Eigen::VectorXd& x) {
+  double f = 0.0;
+  for (int i = 0; i < p.variables(); ++i)
+    f += 0.5 * p.diagonal[i] * x[i] * x[i] + p.linear[i] * x[i];
+  for (int b = 0; b < p.bodies(); ++b) {
+    Eigen::Vector3d omega = Eigen::Vector3d::Zero();
+    if (p.rootColumn >= 0) omega = x.segment<3>(p.rootColumn);
+    for (int a = b; a > 0; a = p.parent[a])
+      if (p.column[a] >= 0) omega += p.axis[a] * x[p.column[a]];
+    f += 0.5 * p.weight[b] * omega.squaredNorm() - p.target.col(b).dot(omega);
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST_CASE("TreeQpProblem::toDense states the tree's cost", "[qp][tree]") {
+  // Guards the dense form every other tree test compares through: ½ xᵀHx + gᵀx must equal the
+  // cost summed body by body, at random x, on random trees (chains, branch points, bodies
+  // without a column, decoupled variables, fixed and floating roots).
+  rc::prop("objective agrees at random points", [] {
+    auto rng = rngFromRapidCheck();
+    const TreeQpProblem p = test::randomTreeQp(1 + int(uniformUnit(rng) * 30), rng);
+    const QpProblem d = p.toDense();
+    RC_ASSERT((d.H - d.H.transpose()).cwiseAbs().maxCoeff() == 0.0);
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXd x(p.variables());
+      for (int i = 0; i < x.size(); ++i) x[i] = uniformIn(rng, -2.0, 2.0);
+      const double dense = 0.5 * x.dot(d.H * x) + d.g.dot(x), tree = treeObjective(p, x);
+      RC_ASSERT(std::abs(dense - tree) < 1e-10 * (1.0 + std::abs(tree)));
+    }
+  });
+}
+
+TEST_CASE("TreeActiveSet: KKT holds and the optimum equals ActiveSet's, cold and warm",
+          "[qp][tree]") {
+  // Guards the tree recursion (the elimination of free and held joints, the root's 3 × 3 solve
+  // with some of its components held, the pass down, the gradient pass up) and the primal
+  // active-set iterations, against an independent solver on the same problem in dense form; then
+  // a stream of drifting problems whose bounds move, as the retargeter's do, solved warm.
+  rc::prop("random tree problems", [] {
+    auto rng = rngFromRapidCheck();
+    TreeQpProblem p = test::randomTreeQp(1 + int(uniformUnit(rng) * 40), rng);
+    const int n = p.variables();
+    TreeActiveSet tree(p);
+    QpSolution st(n, 0, 0), sd(n, 0, 0);
+    for (int tick = 0; tick < 6; ++tick) {
+      if (tick > 0) {
+        for (int b = 0; b < p.bodies(); ++b) p.target.col(b) += randomUnitVector(rng) * 2.0;
+        for (int i = 0; i < n; ++i)
+          if (p.lower[i] != p.upper[i]) {
+            const double shift = uniformIn(rng, -0.2, 0.2);
+            p.lower[i] += shift;
+            p.upper[i] += shift;
+          }
+      }
+      const QpProblem d = p.toDense();
+      ActiveSet dense(n);
+      RC_ASSERT(tree.solve(p, st) == QpStatus::Optimal);
+      RC_ASSERT(dense.solve(d, sd) == QpStatus::Optimal);
+      RC_ASSERT(kktResiduals(d, st).worst() < 1e-9);
+      RC_ASSERT((st.x - sd.x).cwiseAbs().maxCoeff() < 1e-7 * (1.0 + sd.x.cwiseAbs().maxCoeff()));
+      for (int i = 0; i < n; ++i) {
+        RC_ASSERT(st.x[i] >= p.lower[i]);
+        RC_ASSERT(st.x[i] <= p.upper[i]);
+      }
+    }
+  });
+}
+
+TEST_CASE("TreeActiveSet: equals brute-force enumeration for n ≤ 7", "[qp][tree]") {
+  // An optimum that does not depend on either solver's method: every choice of active bounds.
+  rc::prop("small random trees", [] {
+    auto rng = rngFromRapidCheck();
+    TreeQpProblem p = test::randomTreeQp(1 + int(uniformUnit(rng) * 5), rng);
+    if (p.variables() > 7 || p.variables() == 0) return;
+    const QpProblem d = p.toDense();
+    TreeActiveSet tree(p);
+    QpSolution s(p.variables(), 0, 0);
+    RC_ASSERT(tree.solve(p, s) == QpStatus::Optimal);
+    const Eigen::VectorXd exact = bruteForce(d);
+    RC_ASSERT(exact.size() == p.variables());
+    RC_ASSERT((s.x - exact).cwiseAbs().maxCoeff() < 1e-7 * (1.0 + exact.cwiseAbs().maxCoeff()));
+  });
+}
+
+TEST_CASE("TreeActiveSet: an iteration limit still returns a point within the bounds",
+          "[qp][tree]") {
+  // The primal method keeps x feasible at every iteration; the retargeter relies on it only
+  // through the status, but a caller reading x must never see a bound violated.
+  std::mt19937_64 rng(29);
+  int limited = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const TreeQpProblem p = test::randomTreeQp(30, rng);
+    TreeActiveSet tree(p);
+    tree.options.maxIterations = 2;
+    QpSolution s(p.variables(), 0, 0);
+    const QpStatus status = tree.solve(p, s);
+    REQUIRE((status == QpStatus::Optimal || status == QpStatus::IterationLimit));
+    limited += status == QpStatus::IterationLimit;
+    CHECK(s.x.allFinite());
+    CHECK(((s.x - p.lower).array() >= 0.0).all());
+    CHECK(((p.upper - s.x).array() >= 0.0).all());
+  }
+  CHECK(limited > 10);  // the limit was reached, so the property was exercised
+}
+
+TEST_CASE("TreeActiveSet: bad input gets a status, a safe x and a named structure error",
+          "[qp][tree]") {
+  std::mt19937_64 rng(31);
+  const TreeQpProblem good = test::randomTreeQp(12, rng);
+  const int n = good.variables();
+  TreeActiveSet tree(good);
+  QpSolution s(n, 0, 0);
+  REQUIRE(tree.solve(good, s) == QpStatus::Optimal);
+  const double nan = std::nan(""), inf = std::numeric_limits<double>::infinity();
+  const auto expect = [&](const TreeQpProblem& p, QpStatus status) {
+    CHECK(tree.solve(p, s) == status);
+    CHECK(s.x.allFinite());
+    CHECK(tree.solve(good, s) == QpStatus::Optimal);  // and the next good problem is solved
+  };
+  for (const double bad : {nan, inf}) {
+    TreeQpProblem p = good;
+    p.weight[3] = bad;
+    expect(p, QpStatus::NonFiniteInput);
+    p = good;
+    p.target(1, 5) = bad;
+    expect(p, QpStatus::NonFiniteInput);
+    p = good;
+    p.axis[4][2] = bad;
+    expect(p, QpStatus::NonFiniteInput);
+    p = good;
+    p.linear[n - 1] = bad;
+    expect(p, QpStatus::NonFiniteInput);
+    p = good;
+    p.diagonal[0] = bad;
+    expect(p, QpStatus::NonFiniteInput);
+  }
+  TreeQpProblem p = good;
+  p.lower[2] = nan;
+  expect(p, QpStatus::NonFiniteInput);
+  p = good;
+  p.lower[2] = inf;  // no x satisfies x ≥ +∞
+  expect(p, QpStatus::NonFiniteInput);
+  p = good;
+  p.weight[2] = -1.0;
+  expect(p, QpStatus::NotPositiveDefinite);
+  p = good;
+  p.diagonal[1] = 0.0;
+  expect(p, QpStatus::NotPositiveDefinite);
+  p = good;
+  p.lower[1] = 1.0;
+  p.upper[1] = 0.0;
+  expect(p, QpStatus::InvalidBounds);
+  p = good;
+  p.parent[7] = 9;  // a child before its parent
+  expect(p, QpStatus::InvalidProblem);
+  CHECK_THROWS_WITH(TreeActiveSet(p), Catch::Contains("body 7 has parent 9"));
+  p = good;
+  for (int b = 2; b < p.bodies(); ++b)
+    if (p.column[b] >= 0 && p.column[1] >= 0) p.column[b] = p.column[1];
+  if (p.column[1] >= 0) {
+    expect(p, QpStatus::InvalidProblem);
+    CHECK_THROWS_WITH(TreeActiveSet(p), Catch::Contains("reuses variable"));
+  }
+  p = good;
+  p.weight.resize(3);
+  expect(p, QpStatus::InvalidProblem);
+  CHECK_THROWS_WITH(p.toDense(), Catch::Contains("one entry per body"));
+}
+
 TEST_CASE("QP solves allocate nothing", "[qp][allocation]") {
   std::mt19937_64 rng(8);
   test::QpShape shape;
@@ -413,6 +593,10 @@ TEST_CASE("QP solves allocate nothing", "[qp][allocation]") {
   DampedLeastSquares dls(38, 12, 2);
   QpSolution s(38, 12, 2);
   as.solve(p, s);  // warm the solver once, as a control loop's first tick does
+  TreeQpProblem tp = test::randomTreeQp(33, rng);
+  TreeActiveSet tree(tp);
+  QpSolution ts(tp.variables(), 0, 0);
+  tree.solve(tp, ts);
   std::size_t count = 0;
   {
     const test::AllocationCounter counter;
@@ -420,6 +604,8 @@ TEST_CASE("QP solves allocate nothing", "[qp][allocation]") {
       p.g[tick % 38] += 0.1;
       as.solve(p, s);
       dls.solve(p, s);
+      tp.target(tick % 3, tick) += 1.0;
+      tree.solve(tp, ts);
     }
     count = counter.count();
   }

@@ -621,13 +621,15 @@ TEST_CASE("Damped least squares backend tracks a feasible motion", "[retargeter]
   CHECK(worst * kDeg < 0.5);
 }
 
-TEST_CASE("The tree-sparse normal matrix equals the dense Σ w JᵀJ + λI", "[retargeter]") {
+TEST_CASE("The tree-sparse normal matrix (and the tree QP) equals the dense Σ w JᵀJ + λI",
+          "[retargeter]") {
   // Guards the backward-pass assembly (subtree weights, ancestor pairs, mimic joints sharing a
   // column, the base's angular block) against the textbook product of dense Jacobians; and,
   // since H is not cleared between ticks when no column is shared, that every entry of its
   // pattern is rewritten each tick: the second check follows a step where half the links were
   // taken out of the cost (weight 0), so that joints with no weighted link below them must
-  // write zeros over the last tick's values.
+  // write zeros over the last tick's values. With the tree solver, its per-body problem must
+  // state the same QP (TreeQpProblem::toDense, whose own test checks it against the tree's cost).
   std::vector<Model> models = {humanoid(), humanoid(Base::Fixed)};
   for (const auto& r : test::sharedRobots()) models.push_back(loadUrdf(r.path.string(), r.base));
   for (const Model& model : models) {
@@ -635,44 +637,105 @@ TEST_CASE("The tree-sparse normal matrix equals the dense Σ w JᵀJ + λI", "[r
     LinkMap map = test::selfMap(model);
     std::mt19937_64 rng(17);
     for (MappedLink& link : map.links) link.weight = uniformIn(rng, 0.0, 3.0);
-    RetargeterOptions options;
-    options.regularization = 1e-3;
-    options.baseRegularization = 2e-3;
-    Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map, options);
-    const test::SmoothMotion motion(model, 23);
-    rt.initialize(test::selfFrame(model, motion, map, 0.0));
-    for (int round = 0; round < 2; ++round) {
-      CAPTURE(round);
-      if (round == 1)
-        for (int i = 1; i < rt.linkCount(); i += 2) rt.setLinkWeight(i, 0.0);
-      rt.setTargets(test::selfFrame(model, motion, map, 0.3 + 0.2 * round));
-      const Pose base = rt.basePose();
-      const Eigen::VectorXd s = rt.jointPositions();
-      const double dt = 0.01;
-      REQUIRE(rt.step(dt) == Status::Ok);
+    for (const bool tree : {false, true}) {
+      RetargeterOptions options;
+      options.regularization = 1e-3;
+      options.baseRegularization = 2e-3;
+      options.treeSolver = tree;
+      Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map,
+                                                                                 options);
+      const test::SmoothMotion motion(model, 23);
+      rt.initialize(test::selfFrame(model, motion, map, 0.0));
+      for (int round = 0; round < 2; ++round) {
+        CAPTURE(tree, round);
+        if (round == 1)
+          for (int i = 1; i < rt.linkCount(); i += 2) rt.setLinkWeight(i, 0.0);
+        rt.setTargets(test::selfFrame(model, motion, map, 0.3 + 0.2 * round));
+        const Pose base = rt.basePose();
+        const Eigen::VectorXd s = rt.jointPositions();
+        const double dt = 0.01;
+        REQUIRE(rt.step(dt) == Status::Ok);
 
-      Data data(model);
-      forwardKinematics(model, data, base, s);
-      const int nv = model.nv();
-      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(nv, nv), J(3, nv);
-      Eigen::VectorXd g = Eigen::VectorXd::Zero(nv);
-      for (int i = 0; i < rt.linkCount(); ++i) {
-        const int frame = rt.linkFrame(i);
-        Eigen::MatrixXd J6(6, nv);
-        frameJacobian(model, data, frame, J6);
-        J = J6.bottomRows(3);
-        const Matrix3 R = updateFramePlacement(model, data, frame).R;
-        const Vector3 y =
-            log(rt.targetOrientation(i) * R.transpose()) / dt;  // deadbeat, end timing
-        H += rt.linkWeight(i) * J.transpose() * J;
-        g -= rt.linkWeight(i) * J.transpose() * y;
+        Data data(model);
+        forwardKinematics(model, data, base, s);
+        const int nv = model.nv();
+        Eigen::MatrixXd H = Eigen::MatrixXd::Zero(nv, nv), J(3, nv);
+        Eigen::VectorXd g = Eigen::VectorXd::Zero(nv);
+        for (int i = 0; i < rt.linkCount(); ++i) {
+          const int frame = rt.linkFrame(i);
+          Eigen::MatrixXd J6(6, nv);
+          frameJacobian(model, data, frame, J6);
+          J = J6.bottomRows(3);
+          const Matrix3 R = updateFramePlacement(model, data, frame).R;
+          const Vector3 y =
+              log(rt.targetOrientation(i) * R.transpose()) / dt;  // deadbeat, end timing
+          H += rt.linkWeight(i) * J.transpose() * J;
+          g -= rt.linkWeight(i) * J.transpose() * y;
+        }
+        for (int k = 0; k < nv; ++k)
+          H(k, k) += k < model.baseDofs() ? options.baseRegularization : options.regularization;
+        // The tree solver's problem (when the robot has no shared columns) is the same QP.
+        const QpProblem assembled =
+            rt.usesTreeSolver() ? rt.treeQpProblem().toDense() : rt.qpProblem();
+        CHECK((assembled.H - H).cwiseAbs().maxCoeff() < 1e-12 * (1 + H.cwiseAbs().maxCoeff()));
+        CHECK((assembled.g - g).cwiseAbs().maxCoeff() < 1e-9 * (1 + g.cwiseAbs().maxCoeff()));
       }
-      for (int k = 0; k < nv; ++k)
-        H(k, k) += k < model.baseDofs() ? options.baseRegularization : options.regularization;
-      CHECK((rt.qpProblem().H - H).cwiseAbs().maxCoeff() < 1e-12 * (1 + H.cwiseAbs().maxCoeff()));
-      CHECK((rt.qpProblem().g - g).cwiseAbs().maxCoeff() < 1e-9 * (1 + g.cwiseAbs().maxCoeff()));
     }
   }
+}
+
+TEST_CASE("The tree solver steps as the dense ActiveSet does, limits active", "[retargeter]") {
+  // Guards Options::treeSolver end to end: the per-body problem the step builds (weights,
+  // targets, mimic multipliers, the base's terms, the bounds) and TreeActiveSet's warm starts
+  // over a stream, against the dense path on the same robot and stream. The targets are the
+  // robot's own motion turned by up to 0.9 rad per link, so that joint position and velocity
+  // limits are active on most ticks. A robot with two joints on one variable (mimic) keeps the
+  // dense path.
+  std::vector<Model> models = {humanoid(), humanoid(Base::Fixed)};
+  for (const auto& r : test::sharedRobots()) models.push_back(loadUrdf(r.path.string(), r.base));
+  double activeOnTree = 0.0, ticksOnTree = 0.0;
+  for (const Model& model : models) {
+    CAPTURE(model.name(), model.floatingBase());
+    const LinkMap map = test::selfMap(model);
+    RetargeterOptions dense;
+    dense.treeSolver = false;
+    DefaultRetargeter tree(model, map), reference(model, map, dense);
+    REQUIRE(!reference.usesTreeSolver());
+    const test::SmoothMotion motion(model, 41);
+    const auto frame = [&](double t) {
+      HumanFrame f = test::selfFrame(model, motion, map, t);
+      for (std::size_t i = 0; i < f.orientations.size(); ++i) {
+        const double k = double(i);
+        const Vector3 turn(0.9 * std::sin(1.3 * t + k), 0.7 * std::sin(0.9 * t + 2 * k),
+                           0.8 * std::sin(1.1 * t + 3 * k));
+        f.orientations[i] = Quaternion(exp(turn) * f.orientations[i].toRotationMatrix());
+      }
+      return f;
+    };
+    tree.initialize(frame(0.0));
+    reference.initialize(frame(0.0));
+    double worst = 0.0, active = 0.0;
+    for (int k = 1; k <= 300; ++k) {
+      const HumanFrame f = frame(0.01 * k);
+      tree.setTargets(f);
+      reference.setTargets(f);
+      REQUIRE(tree.step(0.01) == Status::Ok);
+      REQUIRE(reference.step(0.01) == Status::Ok);
+      worst = std::max(
+          {worst, (tree.jointPositions() - reference.jointPositions()).lpNorm<Eigen::Infinity>(),
+           (tree.basePose().R - reference.basePose().R).lpNorm<Eigen::Infinity>(),
+           (tree.basePose().p - reference.basePose().p).lpNorm<Eigen::Infinity>()});
+      for (const BoundState b : tree.qpSolution().bounds)
+        active += b == BoundState::Lower || b == BoundState::Upper;
+    }
+    std::printf(
+        "tree solver vs dense, %-9s %s: %s, max difference %.1e, %.1f active bounds per tick\n",
+        model.name().c_str(), model.floatingBase() ? "floating" : "fixed",
+        tree.usesTreeSolver() ? "tree" : "dense (shared columns)", worst, active / 300);
+    CHECK(worst < 1e-8);
+    if (tree.usesTreeSolver()) activeOnTree += active, ticksOnTree += 300;
+  }
+  CHECK(activeOnTree / ticksOnTree > 1.0);  // the limits were exercised
 }
 
 TEST_CASE("An idle base translation is fixed at its optimum, 0", "[retargeter]") {
@@ -692,7 +755,7 @@ TEST_CASE("An idle base translation is fixed at its optimum, 0", "[retargeter]")
     for (int k = 1; k <= 20; ++k) {
       rt.setTargets(test::selfFrame(model, motion, map, 0.05 * k));
       REQUIRE(rt.step(0.01) == Status::Ok);
-      QpProblem free = rt.qpProblem();
+      QpProblem free = rt.usesTreeSolver() ? rt.treeQpProblem().toDense() : rt.qpProblem();
       for (int i = 0; i < 3; ++i) {
         CHECK((free.lower[i] == free.upper[i]) == !track);
         free.lower[i] = -std::numeric_limits<double>::infinity();

@@ -59,6 +59,7 @@ enum class QpStatus : std::uint8_t {
   NonFiniteInput,       // NaN in H, g, A, b, C, d or the bounds, or ±∞ where it cannot be
   NotPositiveDefinite,  // H (restricted to the free variables) failed its Cholesky factorisation
   InvalidBounds,        // lower > upper for some variable
+  InvalidProblem,       // inconsistent sizes or structure (TreeQpProblem::structureError)
 };
 
 inline const char* toString(QpStatus status) {
@@ -75,6 +76,8 @@ inline const char* toString(QpStatus status) {
       return "not positive definite";
     case QpStatus::InvalidBounds:
       return "invalid bounds";
+    case QpStatus::InvalidProblem:
+      return "invalid problem";
   }
   return "unknown";
 }

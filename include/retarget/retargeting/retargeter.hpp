@@ -47,6 +47,7 @@
 #include "retarget/lie/so3.hpp"
 #include "retarget/qp/active_set.hpp"
 #include "retarget/qp/backend.hpp"
+#include "retarget/qp/tree_active_set.hpp"
 #include "retarget/retargeting/human_frame.hpp"
 #include "retarget/retargeting/link_map.hpp"
 
@@ -109,6 +110,11 @@ struct RetargeterOptions {
   int settleIterations = 1000;             // settle(): at most this many iterations
   double settleTolerance = 1e-9;           // ... until max |Δs| (rad or m) falls below this
   BasePositionTracking basePosition;
+  // With an exact Backend (enforcesInequalities), no constraint rows (bounds only) and no two
+  // joints on one variable: the QP is solved on the kinematic tree (TreeActiveSet, O(bodies)
+  // per solve, H never formed) instead of by Backend, to the same solution up to round-off.
+  // false: always Backend, which also keeps qpProblem().H and .g assembled every step.
+  bool treeSolver = true;
 };
 
 template <RotationError ErrorMap = LogMap, QpBackend Backend = ActiveSet,
@@ -418,10 +424,19 @@ class Retargeter {
   std::uint32_t relaxedConstraints() const { return relaxed_; }
   QpStatus qpStatus() const { return qpStatus_; }
   const QpSolution& qpSolution() const { return solution_; }
+  /// The step's QP in dense form: bounds always, H and g only when Backend solved it
+  /// (usesTreeSolver() false).
   const QpProblem& qpProblem() const { return problem_; }
+  /// Whether the step's QP is solved on the tree (Options::treeSolver), and that problem.
+  bool usesTreeSolver() const { return useTree_; }
+  const TreeQpProblem& treeQpProblem() const { return tree_; }
   const Backend& backend() const { return backend_; }
   /// The QP solver, for its settings (e.g. ActiveSet::options); its sizes are the retargeter's.
+  /// Bounds-only steps go to treeBackend() instead when usesTreeSolver().
   Backend& backend() { return backend_; }
+  const TreeActiveSet& treeBackend() const { return treeBackend_; }
+  /// The tree solver, for its settings (TreeActiveSet::options).
+  TreeActiveSet& treeBackend() { return treeBackend_; }
 
   /// R*_i: the desired world orientation of mapped link i (heading alignment included).
   Matrix3 targetOrientation(int link) const { return targetR_[link] * links_[link].body_R_frame; }
@@ -586,6 +601,20 @@ class Retargeter {
       if (model_.body(joint.body).multiplier != 1.0) unitMultipliers_ = false;
     }
     scaledAxis_.assign(static_cast<std::size_t>(model_.bodyCount()), Vector3::Zero());
+    useTree_ = options_.treeSolver && Backend::enforcesInequalities && rows == 0 &&
+               equalities == 0 && costWritesOnce_;
+    if (useTree_) {
+      tree_.resize(model_.bodyCount(), nv);
+      for (int b = 1; b < model_.bodyCount(); ++b) {
+        const Body& body = model_.body(b);
+        tree_.parent[b] = body.parent;
+        tree_.column[b] = body.type == JointType::Prismatic ? -1 : model_.column(body.variable);
+      }
+      tree_.rootColumn = model_.floatingBase() ? 3 : -1;
+      tree_.diagonal.head(model_.baseDofs()).setConstant(options_.baseRegularization);
+      tree_.diagonal.tail(model_.variableCount()).setConstant(options_.regularization);
+      treeBackend_.reserve(tree_);
+    }
     s_.setZero(model_.variableCount());
     previous_ = s_;
     nu_.setZero(nv);
@@ -738,6 +767,10 @@ class Retargeter {
   /// backward pass builds W and Y; H then costs one dot product per (joint, ancestor) pair,
   /// instead of one per pair of columns of every link.
   void buildCost(double dt) noexcept {
+    if (useTree_) {
+      buildTreeCost(dt);
+      return;
+    }
     Eigen::MatrixXd& H = problem_.H;
     Eigen::VectorXd& g = problem_.g;
     // Without a column shared by two joints (mimic), every entry of H's pattern is written once
@@ -745,23 +778,9 @@ class Retargeter {
     // 1 444 for about 500 written).
     if (!costWritesOnce_) H.setZero();
     g.setZero();
-    subtreeWeight_.setZero();
-    subtreeTarget_.setZero();
+    addLinkTargets(dt, subtreeWeight_, subtreeTarget_);
     const double maxGain = 1.0 / dt;
     const bool end = options_.timing == TargetTiming::EndOfStep;
-    for (int i = 0; i < linkCount(); ++i) {
-      const ResolvedLink& link = links_[i];
-      if (link.weight == 0.0 || link.depth > activeDepth_) continue;
-      Vector3 E = ErrorMap::error(targetR_[i], bodyOrientation(i));
-      if (errorClip_ < std::numeric_limits<double>::infinity()) {  // initialize() only
-        const double norm = E.norm();
-        if (norm > errorClip_) E *= errorClip_ / norm;
-      }
-      const double K = std::min(link.gain, maxGain);
-      const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
-      subtreeWeight_[link.body] += link.weight;
-      subtreeTarget_.col(link.body) += link.weight * (K * E + c * omegaStar_[i]);
-    }
     for (int b = model_.bodyCount() - 1; b > 0; --b) {
       const int parent = model_.body(b).parent;
       subtreeWeight_[parent] += subtreeWeight_[b];
@@ -793,6 +812,55 @@ class Retargeter {
       for (int k = 0; k < 3; ++k) {
         H(k, k) += bp.weight;
         g[k] -= bp.weight * y[k];
+      }
+    }
+  }
+
+  /// W_b = Σ w_i and Y_b = Σ w_i y_i, y_i = K_i E_i + c ω*_i, over the links on each body b
+  /// (DESIGN §2.3: the velocity each link asks of its body).
+  void addLinkTargets(double dt, Eigen::VectorXd& W, Eigen::Matrix3Xd& Y) noexcept {
+    W.setZero();
+    Y.setZero();
+    const double maxGain = 1.0 / dt;
+    const bool end = options_.timing == TargetTiming::EndOfStep;
+    for (int i = 0; i < linkCount(); ++i) {
+      const ResolvedLink& link = links_[i];
+      if (link.weight == 0.0 || link.depth > activeDepth_) continue;
+      Vector3 E = ErrorMap::error(targetR_[i], bodyOrientation(i));
+      if (errorClip_ < std::numeric_limits<double>::infinity()) {  // initialize() only
+        const double norm = E.norm();
+        if (norm > errorClip_) E *= errorClip_ / norm;
+      }
+      const double K = std::min(link.gain, maxGain);
+      const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
+      W[link.body] += link.weight;
+      Y.col(link.body) += link.weight * (K * E + c * omegaStar_[i]);
+    }
+  }
+
+  /// buildCost for the tree solver: the same cost as H and g, stated per body (tree_problem.hpp).
+  void buildTreeCost(double dt) noexcept {
+    addLinkTargets(dt, tree_.weight, tree_.target);
+    for (const CostJoint& joint : costJoints_) {
+      const int b = joint.body;
+      tree_.axis[b] = unitMultipliers_ ? data_.axis[b] : model_.body(b).multiplier * data_.axis[b];
+    }
+    if (!model_.floatingBase()) return;
+    const BasePositionTracking& bp = options_.basePosition;
+    for (int k = 0; k < 3; ++k) {
+      tree_.diagonal[k] = options_.baseRegularization;
+      tree_.linear[k] = 0.0;
+    }
+    if (bp.enabled && haveBasePositionTarget_) {
+      // ṗ_B = v_B (world-aligned), the first three columns of ν.
+      const double maxGain = 1.0 / dt;
+      const double K = std::min(bp.gain, maxGain);
+      const bool end = options_.timing == TargetTiming::EndOfStep;
+      const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
+      const Vector3 y = K * (basePositionTarget_ - base_.p) + c * baseVelocityTarget_;
+      for (int k = 0; k < 3; ++k) {
+        tree_.diagonal[k] += bp.weight;
+        tree_.linear[k] = -bp.weight * y[k];
       }
     }
   }
@@ -848,7 +916,13 @@ class Retargeter {
     forwardKinematics<kKinematics>(model_, data_, base_, s_);
     buildCost(dt);
     applyConstraints(dt);
-    qpStatus_ = backend_.solve(problem_, solution_);
+    if (useTree_) {
+      tree_.lower = problem_.lower;  // sized at set-up: no allocation
+      tree_.upper = problem_.upper;
+      qpStatus_ = treeBackend_.solve(tree_, solution_);
+    } else {
+      qpStatus_ = backend_.solve(problem_, solution_);
+    }
     // Rows that cannot all hold (or an iteration limit: cycling at a degenerate vertex of the
     // rows): the constraints are taken back in priority order, the first in Constraints...
     // first, each in the strongest form that stays feasible with the ones before it: obeyed;
@@ -858,7 +932,8 @@ class Retargeter {
     // where it is instead of sliding, and a CoM that cannot be brought back over the feet goes
     // no further out, while a later row that contradicts an earlier one gives way to it. The
     // bounds (joint limits) are never relaxed. apply() writes every row afresh next tick.
-    const std::uint32_t relaxed = unsolved() ? relaxConstraints() : 0;
+    // (The tree solver's problems have no rows: nothing to relax.)
+    const std::uint32_t relaxed = unsolved() && !useTree_ ? relaxConstraints() : 0;
     relaxed_ |= relaxed;
     Status status = relaxed != 0 ? Status::ConstraintsInfeasible : Status::Ok;
     switch (qpStatus_) {
@@ -998,6 +1073,9 @@ class Retargeter {
   Options options_;
   std::tuple<Constraints...> constraints_;
   Backend backend_;
+  TreeQpProblem tree_;  // the QP on the tree when useTree_ (Options::treeSolver)
+  TreeActiveSet treeBackend_;
+  bool useTree_ = false;
   QpProblem problem_;
   QpSolution solution_;
   QpStatus qpStatus_ = QpStatus::Optimal;
