@@ -2,12 +2,16 @@
 // Cholesky solve of the same H. m is the number of general rows (0: bounds only). Problems
 // drift like a control loop's: a stream of 256 precomputed problems whose Hessian and
 // linear term follow a seeded random walk, with about a fifth of the bounds active.
+// qp/tree/<bodies>, qp/tree_dense/<bodies>: a bounds-only tree problem (tree_problem.hpp)
+// solved warm on the tree by TreeActiveSet, and in its dense form by ActiveSet; the bodies'
+// targets follow a seeded random walk.
 
 #include <Eigen/Cholesky>
 #include <random>
 
 #include "../tests/qp_problems.hpp"
 #include "retarget/qp/active_set.hpp"
+#include "retarget/qp/tree_active_set.hpp"
 #include "support.hpp"
 
 namespace retarget::bench {
@@ -79,7 +83,52 @@ void lltBenchmark(benchmark::State& state, int n) {
   });
 }
 
+std::vector<TreeQpProblem> treeStream(int bodies) {
+  std::mt19937_64 rng(static_cast<std::uint64_t>(bodies));
+  TreeQpProblem p = test::randomTreeQp(bodies, rng);
+  std::vector<TreeQpProblem> stream;
+  for (int t = 0; t < 256; ++t) {
+    for (int b = 0; b < bodies; ++b) p.target.col(b) += randomUnitVector(rng) * 0.5;
+    stream.push_back(p);
+  }
+  return stream;
+}
+
+void treeBenchmark(benchmark::State& state, int bodies, bool dense) {
+  const std::vector<TreeQpProblem> stream = treeStream(bodies);
+  std::vector<QpProblem> denseStream;
+  for (const TreeQpProblem& p : stream) denseStream.push_back(p.toDense());
+  const int n = stream[0].variables();
+  TreeActiveSet tree(stream[0]);
+  ActiveSet solver(n, 0, 0);
+  QpSolution s(n, 0, 0);
+  std::size_t tick = 0;
+  double activeBounds = 0, iterations = 0, solves = 0;
+  timePerCall(state, [&] {
+    const std::size_t k = tick++ % stream.size();
+    if (dense)
+      solver.solve(denseStream[k], s);
+    else
+      tree.solve(stream[k], s);
+    benchmark::DoNotOptimize(s.x.data());
+    for (const BoundState b : s.bounds)
+      activeBounds += b == BoundState::Lower || b == BoundState::Upper;
+    iterations += s.iterations;
+    solves += 1;
+  });
+  state.counters["n"] = n;
+  state.counters["active_bounds"] = activeBounds / solves;
+  state.counters["iterations"] = iterations / solves;
+}
+
 const bool registered = [] {
+  for (const int bodies : {33, 67})
+    for (const bool dense : {false, true})
+      benchmark::RegisterBenchmark(
+          ((dense ? "qp/tree_dense/" : "qp/tree/") + std::to_string(bodies)).c_str(),
+          [=](benchmark::State& st) { treeBenchmark(st, bodies, dense); })
+          ->UseManualTime()
+          ->Unit(benchmark::kMicrosecond);
   for (const int n : {15, 38, 72}) {
     for (const int m : {0, 10})
       for (const bool warm : {false, true}) {
