@@ -583,9 +583,13 @@ TEST_CASE("The step allocates nothing", "[retargeter]") {
   RetargeterOptions twoSubsteps;
   twoSubsteps.substeps = 2;
   Retargeter<QuaternionError, DampedLeastSquares, JointPositionLimits> dls(model, map, twoSubsteps);
+  DefaultRetargeter tree(model, map);  // bounds only: the tree solver's path
+  REQUIRE(!rt.usesTreeSolver());
+  REQUIRE(tree.usesTreeSolver());
   WildTargets wild(static_cast<int>(map.segments.size()), 1);
   rt.initialize(wild.next());
   dls.initialize(wild.frame);
+  tree.initialize(wild.frame);
   std::vector<HumanFrame> frames;
   for (int k = 0; k < 200; ++k) frames.push_back(wild.next());
   test::AllocationCounter counter;
@@ -596,10 +600,14 @@ TEST_CASE("The step allocates nothing", "[retargeter]") {
     sum += rt.trackingErrors().sum();
     dls.setTargets(frame);
     dls.step(0.005);
+    tree.setTargets(frame);
+    tree.step(0.005);
+    sum += tree.trackingErrors().sum();
     rt.step(-1.0);                      // rejected input takes the same no-allocation path
     if (&frame - frames.data() < 20) {  // settle(): many steps and its backtracking
       rt.settle(0.005);
       dls.settle(0.005);
+      tree.settle(0.005);
     }
   }
   CHECK(counter.count() == 0);

@@ -31,6 +31,8 @@
 #include "retarget/qp/backend.hpp"
 #include "retarget/qp/damped_least_squares.hpp"
 #include "retarget/qp/problem.hpp"
+#include "retarget/qp/tree_active_set.hpp"
+#include "retarget/qp/tree_problem.hpp"
 #include "retarget/retargeting/calibration.hpp"
 #include "retarget/retargeting/contact_schedule.hpp"
 #include "retarget/retargeting/gain_schedule.hpp"

@@ -106,6 +106,10 @@ class TreeActiveSet {
       if (!inTree[i]) decoupled_.push_back(i);
     node_.assign(static_cast<std::size_t>(nb_), Node{});
     accumulated_.setZero(9, nb_);
+    contribution_.setZero(9, nb_);
+    bodyOf_.assign(static_cast<std::size_t>(n_), -1);
+    for (int b = 1; b < nb_; ++b)
+      if (column_[b] >= 0) bodyOf_[column_[b]] = b;
     std::vector<int> height(static_cast<std::size_t>(nb_), 0), depth(height);
     for (int b = nb_ - 1; b > 0; --b)
       height[parent_[b]] = std::max(height[parent_[b]], height[b] + 1);
@@ -138,8 +142,10 @@ class TreeActiveSet {
     const int maxIterations = options.maxIterations > 0 ? options.maxIterations : 4 * n_ + 20;
     startWorkingSet(p, options.warmStart && haveWarm_);
     QpStatus status = QpStatus::IterationLimit;
+    int changed = -1;  // the variable whose state the last iteration changed
     for (;;) {
-      if (!solveSubproblem(p)) return fail(p, s, QpStatus::NotPositiveDefinite);
+      const bool solved = changed < 0 ? solveSubproblem(p) : resolveAfterChange(p, changed);
+      if (!solved) return fail(p, s, QpStatus::NotPositiveDefinite);
       // Ratio test: the first bound the segment from x to the subproblem's optimum crosses.
       double step = 1.0;
       int blocking = -1;
@@ -164,6 +170,7 @@ class TreeActiveSet {
           if (state_[i] == BoundState::Free) x_[i] += step * (candidate_[i] - x_[i]);
         x_[blocking] = side == BoundState::Lower ? p.lower[blocking] : p.upper[blocking];
         state_[blocking] = side;
+        changed = blocking;
         // A variable freed on round-off that the next subproblem at once pushes back out: its
         // multiplier was noise; it stays fixed for the rest of this solve.
         if (blocking == lastFreed_ && step == 0.0) keepFixed_ = blocking;
@@ -192,6 +199,7 @@ class TreeActiveSet {
       ++iterations_;
       state_[release] = BoundState::Free;
       lastFreed_ = release;
+      changed = release;
     }
     if (status != QpStatus::Optimal) computeGradient(p);  // multipliers of the point returned
     if (!std::isfinite(x_.sum()) || !std::isfinite(gradient_.sum()))
@@ -289,43 +297,75 @@ class TreeActiveSet {
   bool solveSubproblem(const TreeQpProblem& p) {
     accumulated_.setZero();
     for (const int b : upOrder_) {
-      const double w = p.weight[b];
-      const double* in = accumulated_.col(b).data();
-      double M[6], m[3];
-      M[0] = in[0] + w, M[1] = in[1], M[2] = in[2], M[3] = in[3] + w, M[4] = in[4];
-      M[5] = in[5] + w;
-      for (int k = 0; k < 3; ++k) m[k] = in[6 + k] + p.target(k, b);
-      double* up = accumulated_.col(parent_[b]).data();  // P and q, this body's quadratic
-      const int c = column_[b];                          // seen from its parent, go there
-      if (c < 0) {
-        for (int k = 0; k < 6; ++k) up[k] += M[k];
-        for (int k = 0; k < 3; ++k) up[6 + k] += m[k];
-        continue;
-      }
-      Node& n = node_[b];
-      const double a0 = p.axis[b][0], a1 = p.axis[b][1], a2 = p.axis[b][2];
-      const double u0 = M[0] * a0 + M[1] * a1 + M[2] * a2;
-      const double u1 = M[1] * a0 + M[3] * a1 + M[4] * a2;
-      const double u2 = M[2] * a0 + M[4] * a1 + M[5] * a2;
-      n.u[0] = u0, n.u[1] = u1, n.u[2] = u2;
-      if (state_[c] == BoundState::Free) {
-        const double pivot = a0 * u0 + a1 * u1 + a2 * u2 + p.diagonal[c];
-        if (!(pivot > 0.0)) return false;
-        const double invS = 1.0 / pivot;
-        const double beta = a0 * m[0] + a1 * m[1] + a2 * m[2] - p.linear[c];
-        n.invS = invS;
-        n.beta = beta;
-        const double v0 = u0 * invS, v1 = u1 * invS, v2 = u2 * invS;
-        up[0] += M[0] - u0 * v0, up[1] += M[1] - u0 * v1, up[2] += M[2] - u0 * v2;
-        up[3] += M[3] - u1 * v1, up[4] += M[4] - u1 * v2, up[5] += M[5] - u2 * v2;
-        up[6] += m[0] - v0 * beta, up[7] += m[1] - v1 * beta, up[8] += m[2] - v2 * beta;
-      } else {
-        const double held = x_[c];
-        for (int k = 0; k < 6; ++k) up[k] += M[k];
-        up[6] += m[0] - held * u0, up[7] += m[1] - held * u1, up[8] += m[2] - held * u2;
-      }
+      double P[9];
+      if (!eliminate(p, b, P)) return false;
+      double* up = accumulated_.col(parent_[b]).data();
+      double* kept = contribution_.col(b).data();
+      for (int k = 0; k < 9; ++k) up[k] += P[k], kept[k] = P[k];
     }
-    if (!solveRoot(p)) return false;
+    return solveRoot(p) && (passDown(p), true);
+  }
+
+  /// The same after variable i alone changed state (held ↔ free) since the last solve: only the
+  /// eliminations on the path from its body to the root change, each passing the difference of
+  /// its contribution on to its parent; then the root and the pass down. (The differences add
+  /// round-off of the size of the contributions per change; a solve starts from a full pass.)
+  bool resolveAfterChange(const TreeQpProblem& p, int i) {
+    if (bodyOf_[i] > 0)
+      for (int b = bodyOf_[i]; b > 0; b = parent_[b]) {
+        double P[9];
+        if (!eliminate(p, b, P)) return false;
+        double* up = accumulated_.col(parent_[b]).data();
+        double* kept = contribution_.col(b).data();
+        for (int k = 0; k < 9; ++k) up[k] += P[k] - kept[k], kept[k] = P[k];
+      }
+    return solveRoot(p) && (passDown(p), true);
+  }
+
+  /// Body b's joint eliminated from its quadratic (W_b I plus its children's, accumulated_):
+  /// node_[b] for the pass down, and out = (P, q), b's quadratic seen from its parent. Inlined
+  /// (an attribute other compilers ignore): called out of line, out went through memory, +7 %
+  /// on the step.
+  [[gnu::always_inline]] bool eliminate(const TreeQpProblem& p, int b, double* out) {
+    const double w = p.weight[b];
+    const double* in = accumulated_.col(b).data();
+    double M[6], m[3];
+    M[0] = in[0] + w, M[1] = in[1], M[2] = in[2], M[3] = in[3] + w, M[4] = in[4];
+    M[5] = in[5] + w;
+    for (int k = 0; k < 3; ++k) m[k] = in[6 + k] + p.target(k, b);
+    const int c = column_[b];
+    if (c < 0) {
+      std::copy(M, M + 6, out);
+      std::copy(m, m + 3, out + 6);
+      return true;
+    }
+    Node& n = node_[b];
+    const double a0 = p.axis[b][0], a1 = p.axis[b][1], a2 = p.axis[b][2];
+    const double u0 = M[0] * a0 + M[1] * a1 + M[2] * a2;
+    const double u1 = M[1] * a0 + M[3] * a1 + M[4] * a2;
+    const double u2 = M[2] * a0 + M[4] * a1 + M[5] * a2;
+    n.u[0] = u0, n.u[1] = u1, n.u[2] = u2;
+    if (state_[c] == BoundState::Free) {
+      const double pivot = a0 * u0 + a1 * u1 + a2 * u2 + p.diagonal[c];
+      if (!(pivot > 0.0)) return false;
+      const double invS = 1.0 / pivot;
+      const double beta = a0 * m[0] + a1 * m[1] + a2 * m[2] - p.linear[c];
+      n.invS = invS;
+      n.beta = beta;
+      const double v0 = u0 * invS, v1 = u1 * invS, v2 = u2 * invS;
+      out[0] = M[0] - u0 * v0, out[1] = M[1] - u0 * v1, out[2] = M[2] - u0 * v2;
+      out[3] = M[3] - u1 * v1, out[4] = M[4] - u1 * v2, out[5] = M[5] - u2 * v2;
+      out[6] = m[0] - v0 * beta, out[7] = m[1] - v1 * beta, out[8] = m[2] - v2 * beta;
+    } else {
+      const double held = x_[c];
+      std::copy(M, M + 6, out);
+      out[6] = m[0] - held * u0, out[7] = m[1] - held * u1, out[8] = m[2] - held * u2;
+    }
+    return true;
+  }
+
+  /// From the root's ω down: each free joint's x and every body's ω; the decoupled variables.
+  void passDown(const TreeQpProblem& p) {
     for (const int b : downOrder_) {  // by depth: siblings' chains interleaved
       const Eigen::Vector3d above = omega_[parent_[b]];
       const int c = column_[b];
@@ -343,7 +383,6 @@ class TreeActiveSet {
     }
     for (const int i : decoupled_)
       candidate_[i] = state_[i] == BoundState::Free ? -p.linear[i] / p.diagonal[i] : x_[i];
-    return true;
   }
 
   /// The root's angular velocity: (M_0 + D) ω = m_0 − c over its free components, the others
@@ -455,6 +494,8 @@ class TreeActiveSet {
   // Per body, what its children add to its quadratic: M (symmetric: xx, xy, xz, yy, yz, zz) in
   // rows 0–5, m in rows 6–8.
   Eigen::Matrix<double, 9, Eigen::Dynamic> accumulated_;
+  Eigen::Matrix<double, 9, Eigen::Dynamic> contribution_;  // P and q of each body, to its parent
+  std::vector<int> bodyOf_;                 // per variable: the body its joint moves, or −1
   std::vector<int> upOrder_, downOrder_;    // the moving bodies by height, and by depth
   std::vector<Eigen::Vector3d> omega_, r_;  // per body: ω, and W ω − Y (summed up the tree)
   Eigen::VectorXd x_, candidate_, gradient_;
