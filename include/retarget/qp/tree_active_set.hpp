@@ -17,7 +17,8 @@
 // a feasible x on a working set of fixed variables, solve the subproblem; if its optimum leaves
 // the box, step to the first bound it crosses and fix that variable; else, if a fixed variable's
 // multiplier has the wrong sign, free the worst one; else x is optimal. x stays feasible at every
-// iteration, so even an iteration limit returns a point within the bounds.
+// iteration, so even an iteration limit returns a point within the bounds. After such a change
+// of one variable only the eliminations on the path from its body to the root are redone.
 //
 // Warm start: the previous solution's active bounds, and every bound the previous x is now past
 // (bounds that move with the state, as joint limits stated as velocity bounds do), start the
