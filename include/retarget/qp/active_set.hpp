@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "retarget/qp/backend.hpp"
+#include "retarget/qp/detail/warm_start.hpp"
 
 namespace retarget {
 
@@ -198,18 +199,7 @@ class ActiveSet {
     incrementalPrunes_ = false;
     nF_ = 0;
     for (int i = n_ - 1; i >= 0; --i) {  // decreasing: leaves first (see factorFree)
-      BoundState st = BoundState::Free;
-      if (p.lower[i] == p.upper[i])
-        st = BoundState::Fixed;
-      else if (warm && warmState_[i] == BoundState::Lower && std::isfinite(p.lower[i]))
-        st = BoundState::Lower;
-      else if (warm && warmState_[i] == BoundState::Upper && std::isfinite(p.upper[i]))
-        st = BoundState::Upper;
-      // The previous x beyond a bound that moved: likely active now (a joint reaching its limit).
-      else if (warm && x_[i] > p.upper[i] && wideBox(p, i))
-        st = BoundState::Upper;
-      else if (warm && x_[i] < p.lower[i] && wideBox(p, i))
-        st = BoundState::Lower;
+      const BoundState st = detail::startState(p.lower[i], p.upper[i], warm, warmState_[i], x_[i]);
       state_[i] = st;
       if (st == BoundState::Free) {
         pos_[i] = nF_;
@@ -275,15 +265,6 @@ class ActiveSet {
       if (state_[i] == BoundState::Lower || state_[i] == BoundState::Upper)
         nu_[i] = std::max(nu_[i], 0.0);
     return StartResult::DualFeasible;
-  }
-
-  /// A box wide enough for the warm start's guess. In a box narrower than about a millionth of
-  /// its bounds' size (the retargeter's joints over a dt of 10⁶ s and more) every point is
-  /// optimal to within the tolerances, and a guessed vertex would be kept where the exact
-  /// optimum lies inside (its multipliers are below the tolerance) — harmless to the QP, but a
-  /// caller that scales x by 1 / width (dt) would move far; there, no guess: the solve decides.
-  static bool wideBox(const QpProblem& p, int i) {
-    return p.upper[i] - p.lower[i] > 1e-6 * (1.0 + std::abs(p.lower[i]) + std::abs(p.upper[i]));
   }
 
   double lambdaScale() const {

@@ -31,6 +31,7 @@
 #include <limits>
 #include <vector>
 
+#include "retarget/qp/detail/warm_start.hpp"
 #include "retarget/qp/problem.hpp"
 #include "retarget/qp/tree_problem.hpp"
 
@@ -139,7 +140,7 @@ class TreeActiveSet {
       adopt(p);
     }
     if (s.x.size() != n_) s.resize(n_, 0, 0);
-    if (!inputsValid(p, s)) return lastStatus_;
+    if (const QpStatus input = inputStatus(p); input != QpStatus::Optimal) return fail(p, s, input);
     const int maxIterations = options.maxIterations > 0 ? options.maxIterations : 4 * n_ + 20;
     startWorkingSet(p, options.warmStart && haveWarm_);
     QpStatus status = QpStatus::IterationLimit;
@@ -221,9 +222,9 @@ class TreeActiveSet {
     return status;
   }
 
-  /// Finite data, W ≥ 0 and d > 0 (so H is positive definite), lower ≤ upper; else fails with
-  /// the status (kept in lastStatus_).
-  bool inputsValid(const TreeQpProblem& p, QpSolution& s) {
+  /// Optimal for finite data, W ≥ 0 and d > 0 (so H is positive definite), lower ≤ upper; else
+  /// the status that reports what is wrong.
+  QpStatus inputStatus(const TreeQpProblem& p) const {
     // One pass per array kind: a sum is finite exactly when every term is (NaN and ±∞
     // propagate, short of overflow, which is reported too); the sign and order tests are
     // counted, not branched on.
@@ -244,40 +245,17 @@ class TreeActiveSet {
       badBounds += (lower != lower) + (upper != upper) + (lower == inf) + (upper == -inf);
       crossed += lower > upper;
     }
-    QpStatus status = QpStatus::Optimal;
-    if (!std::isfinite(sum) || badBounds > 0)
-      status = QpStatus::NonFiniteInput;
-    else if (negativeWeights > 0 || nonPositive > 0)
-      status = QpStatus::NotPositiveDefinite;
-    else if (crossed > 0)
-      status = QpStatus::InvalidBounds;
-    if (status == QpStatus::Optimal) return true;
-    lastStatus_ = fail(p, s, status);
-    return false;
-  }
-
-  /// A box wide enough for the warm start's guess: in a box narrower than about a millionth of
-  /// its bounds' size every point is optimal to within the tolerances, and a guessed vertex
-  /// would be kept where the optimum lies inside (ActiveSet::wideBox says more).
-  static bool wideBox(const TreeQpProblem& p, int i) {
-    return p.upper[i] - p.lower[i] > 1e-6 * (1.0 + std::abs(p.lower[i]) + std::abs(p.upper[i]));
+    if (!std::isfinite(sum) || badBounds > 0) return QpStatus::NonFiniteInput;
+    if (negativeWeights > 0 || nonPositive > 0) return QpStatus::NotPositiveDefinite;
+    if (crossed > 0) return QpStatus::InvalidBounds;
+    return QpStatus::Optimal;
   }
 
   /// x and the working set to start from: feasible, with every fixed variable on its bound.
   void startWorkingSet(const TreeQpProblem& p, bool warm) {
     lastFreed_ = keepFixed_ = -1;
     for (int i = 0; i < n_; ++i) {
-      BoundState st = BoundState::Free;
-      if (p.lower[i] == p.upper[i])
-        st = BoundState::Fixed;
-      else if (warm && warmState_[i] == BoundState::Lower && std::isfinite(p.lower[i]))
-        st = BoundState::Lower;
-      else if (warm && warmState_[i] == BoundState::Upper && std::isfinite(p.upper[i]))
-        st = BoundState::Upper;
-      else if (warm && x_[i] > p.upper[i] && wideBox(p, i))
-        st = BoundState::Upper;
-      else if (warm && x_[i] < p.lower[i] && wideBox(p, i))
-        st = BoundState::Lower;
+      const BoundState st = detail::startState(p.lower[i], p.upper[i], warm, warmState_[i], x_[i]);
       state_[i] = st;
       if (!warm) x_[i] = 0.0;
       x_[i] = st == BoundState::Upper  ? p.upper[i]
@@ -503,7 +481,6 @@ class TreeActiveSet {
   std::vector<BoundState> state_, warmState_;
   bool haveWarm_ = false;
   int iterations_ = 0, lastFreed_ = -1, keepFixed_ = -1;
-  QpStatus lastStatus_ = QpStatus::Optimal;
 };
 
 }  // namespace retarget

@@ -779,8 +779,6 @@ class Retargeter {
     if (!costWritesOnce_) H.setZero();
     g.setZero();
     addLinkTargets(dt, subtreeWeight_, subtreeTarget_);
-    const double maxGain = 1.0 / dt;
-    const bool end = options_.timing == TargetTiming::EndOfStep;
     for (int b = model_.bodyCount() - 1; b > 0; --b) {
       const int parent = model_.body(b).parent;
       subtreeWeight_[parent] += subtreeWeight_[b];
@@ -805,15 +803,22 @@ class Retargeter {
       }
     const BasePositionTracking& bp = options_.basePosition;
     if (bp.enabled && haveBasePositionTarget_) {
-      // ṗ_B = v_B (world-aligned), the first three columns of ν.
-      const double K = std::min(bp.gain, maxGain);
-      const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
-      const Vector3 y = K * (basePositionTarget_ - base_.p) + c * baseVelocityTarget_;
+      const Vector3 y = baseVelocityAsked(dt);
       for (int k = 0; k < 3; ++k) {
         H(k, k) += bp.weight;
         g[k] -= bp.weight * y[k];
       }
     }
+  }
+
+  /// y of the base position term, the velocity it asks of the base's translation (ṗ_B = v_B,
+  /// world-aligned, the first three columns of ν): K (p* − p) + c ṗ*, as a link's y.
+  Vector3 baseVelocityAsked(double dt) const noexcept {
+    const double maxGain = 1.0 / dt;
+    const double K = std::min(options_.basePosition.gain, maxGain);
+    const bool end = options_.timing == TargetTiming::EndOfStep;
+    const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
+    return K * (basePositionTarget_ - base_.p) + c * baseVelocityTarget_;
   }
 
   /// W_b = Σ w_i and Y_b = Σ w_i y_i, y_i = K_i E_i + c ω*_i, over the links on each body b
@@ -852,12 +857,7 @@ class Retargeter {
       tree_.linear[k] = 0.0;
     }
     if (bp.enabled && haveBasePositionTarget_) {
-      // ṗ_B = v_B (world-aligned), the first three columns of ν.
-      const double maxGain = 1.0 / dt;
-      const double K = std::min(bp.gain, maxGain);
-      const bool end = options_.timing == TargetTiming::EndOfStep;
-      const double c = options_.feedForward * (end ? feedForwardShare(K, maxGain, dt) : 1.0);
-      const Vector3 y = K * (basePositionTarget_ - base_.p) + c * baseVelocityTarget_;
+      const Vector3 y = baseVelocityAsked(dt);
       for (int k = 0; k < 3; ++k) {
         tree_.diagonal[k] += bp.weight;
         tree_.linear[k] = -bp.weight * y[k];
