@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The README's demo command: builds, then runs the demo on the shipped models.
+# The README's demo command: builds what the demo runs (the demo, the host loop and the
+# `retarget` command, not the test suite), then runs the demo on the shipped models.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-"$root/scripts/build.sh"
+"$root/scripts/build.sh" retarget_demo retarget_host_loop retarget_cli
 "$root/build/examples/retarget_demo" "$@"
 if [ $# -eq 0 ]; then
   echo

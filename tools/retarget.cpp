@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "report.hpp"
 
 using namespace retarget;
@@ -203,7 +205,8 @@ int run(const RunOptions& options) {
   RetargetingSummary summary;
   report::Recording recording;
   writeAtomically(o.out, [&](std::ostream& csv) {
-    const bool progress = motion.frames.size() > 1000;
+    // Carriage-return updates only on a terminal: redirected to a file they are noise.
+    const bool progress = motion.frames.size() > 1000 && isatty(fileno(stderr));
     if (o.errorMap == "log")
       summary = retargetToCsv<LogMap>(model, file, map, motion, o.rate, csv, progress, recording,
                                       o.offline);
