@@ -5,7 +5,7 @@
 
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
-#include "retarget/io/retarget_motion.hpp"
+#include "retarget/offline/retarget_motion.hpp"
 #include "retarget/model/urdf.hpp"
 #include "support.hpp"
 

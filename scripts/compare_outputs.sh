@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs two builds of the `retarget` command over the same clips, robots and options and checks
-# that they write byte-identical files (joint CSVs, MVNX exports, report pages' data). For
+# that they write byte-identical files (the joint CSVs, and the printed summaries but for their
+# step times). For
 # changes that must not change behaviour: build the old commit elsewhere, then
 #   scripts/compare_outputs.sh OLD/build/retarget build/retarget [DATA_DIR]
 # DATA_DIR holds robots/ and motions/ (default: ../shared/data beside the repository); without
@@ -66,6 +67,11 @@ compare() {  # name, then the command's arguments after the binary
       status=1
       return
     fi
+  done
+  # The printed summary too, but for its wall-clock figures (step times) and the progress bar
+  # (which an older build wrote even to a file).
+  for side in old new; do
+    grep -v "step time\|^  wrote \|\] *[0-9]*%" "$work/$side/$name.log" >"$work/$side/$name.summary" || true
   done
   local files=0
   for f in "$work/old/$name".*; do

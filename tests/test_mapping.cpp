@@ -16,9 +16,10 @@
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/mvnx.hpp"
 #include "retarget/io/mvnx_writer.hpp"
-#include "retarget/io/retarget_motion.hpp"
 #include "retarget/model/build_model.hpp"
 #include "retarget/model/urdf.hpp"
+#include "retarget/offline/retarget_motion.hpp"
+#include "retarget/retargeting/calibration.hpp"
 #include "retarget/retargeting/retargeter.hpp"
 #include "robot_motion.hpp"
 #include "support.hpp"
@@ -137,6 +138,48 @@ TEST_CASE("Mapping resolution: missing links and segments, calibration", "[mappi
                            updateFramePlacement(robot, data, robot.frameIndex("r_forearm")).R;
   CHECK(angleBetween(map.links[1].H_R_R, expected) < 1e-12);
   CHECK(map.segments[map.links[1].segment] == "RightForeArm");
+}
+
+TEST_CASE("calibrateLinkMap: a robot's own posture as the person gives H_R_R = I", "[mapping]") {
+  // Guards the one calibration (the API's, which resolveMapping calls): the rotation is taken
+  // from the right frames in the right order (H_R_R = (W I_R_H)ᵀ I_R_R), the map's world turn W
+  // enters once, and the window's mean is blind to the sign of each quaternion (q and −q).
+  std::mt19937_64 rng(7);
+  for (const test::RobotFile& r : test::allRobots()) {
+    INFO(r.name);
+    const Model model = loadUrdf(r.path.string(), r.base);
+    LinkMap map = test::selfMap(model);
+    map.robotWorld_R_humanWorld = axisAngle(Vector3::UnitZ(), uniformIn(rng, -kPi, kPi));
+    const Eigen::VectorXd s = test::randomJoints(model, rng);
+    const Pose base{randomRotation(rng), Vector3(0.1, -0.2, 0.9)};
+    Data data(model);
+    forwardKinematics(model, data, base, s);
+    // The person: each segment where its link is, in the person's world (Wᵀ · I_R_R), in a
+    // window of three frames whose quaternions alternate in sign and wobble by 1e-9 rad.
+    std::vector<HumanFrame> frames(3, HumanFrame(static_cast<int>(map.segments.size())));
+    for (std::size_t k = 0; k < frames.size(); ++k)
+      for (const MappedLink& link : map.links) {
+        const Matrix3 I_R_R = updateFramePlacement(model, data, model.frameIndex(link.robotLink)).R;
+        const Matrix3 wobble = exp(Vector3(1e-9 * double(k), 0, -1e-9 * double(k)));
+        const Quaternion q(map.robotWorld_R_humanWorld.transpose() * I_R_R * wobble);
+        frames[k].orientations[link.segment] =
+            k % 2 ? Quaternion(-q.coeffs()) : q;  // the same rotation
+      }
+    std::vector<const HumanFrame*> window;
+    for (const HumanFrame& f : frames) window.push_back(&f);
+    for (MappedLink& link : map.links) link.H_R_R = randomRotation(rng);  // overwritten
+    calibrateLinkMap(map, model, base, s, window);
+    double worst = 0;
+    for (const MappedLink& link : map.links)
+      worst = std::max(worst, angleBetween(link.H_R_R, Matrix3::Identity()));
+    CHECK(worst < 5e-9);  // the wobble's mean is √2 · 1e-9 rad (measured: that, to 3 digits)
+    // A frame without the segment, or a non-unit quaternion, is named.
+    HumanFrame bad = frames[0];
+    bad.orientations[0].coeffs() *= 1.01;
+    CHECK_THROWS_WITH(calibrateLinkMap(map, model, base, s, bad), Catch::Contains("non-unit"));
+    CHECK_THROWS_WITH(calibrateLinkMap(map, model, base, s, HumanFrame(0)),
+                      Catch::Contains("has no segment"));
+  }
 }
 
 TEST_CASE("Self-retargeting from files recovers the joint trajectory on every robot", "[mapping]") {

@@ -11,8 +11,8 @@
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/mvnx.hpp>
 #include <retarget/io/mvnx_writer.hpp>
-#include <retarget/io/retarget_motion.hpp>
 #include <retarget/model/urdf.hpp>
+#include <retarget/offline/retarget_motion.hpp>
 #include <retarget/retarget.hpp>
 
 #include <algorithm>
@@ -154,8 +154,7 @@ std::vector<std::vector<std::pair<long, long>>> limitRuns(const Model& model,
     const JointLimits& l = model.variable(v).limits;
     for (long k = 0; k < frames; ++k) {
       const double s = r.joints[std::size_t(k) * n + v];
-      const double margin = 1e-9 * (1 + std::abs(s));
-      if (!(s <= l.lower + margin || s >= l.upper - margin)) continue;
+      if (!l.touches(s)) continue;
       if (!runs[v].empty() && runs[v].back().second == k - 1)
         runs[v].back().second = k;
       else

@@ -50,6 +50,7 @@
 #include "retarget/io/detail/read_file.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
+#include "retarget/retargeting/calibration.hpp"
 #include "retarget/retargeting/link_map.hpp"
 
 namespace retarget {
@@ -168,7 +169,7 @@ inline Matrix3 parseRotation(const YamlContext& y, const YAML::Node& node) {
   if (node["quaternion"]) {
     const auto q = y.numbers(node["quaternion"], 4, "quaternion");
     const Quaternion quat(q[0], q[1], q[2], q[3]);
-    if (std::abs(quat.norm() - 1.0) > 1e-3)
+    if (!isUnitQuaternion(quat))
       y.fail(node["quaternion"], "quaternion [w, x, y, z] must have unit norm, got norm " +
                                      std::to_string(quat.norm()));
     return quat.normalized().toRotationMatrix();
@@ -180,22 +181,8 @@ inline Matrix3 parseRotation(const YamlContext& y, const YAML::Node& node) {
   const auto m = y.numbers(node["matrix"], 9, "matrix");
   Matrix3 R;
   R << m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8];
-  if ((R.transpose() * R - Matrix3::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
-      R.determinant() <= 0)
-    y.fail(node["matrix"], "matrix (row-major) is not a rotation");
+  if (!isRotation(R)) y.fail(node["matrix"], "matrix (row-major) is not a rotation");
   return R;
-}
-
-/// Mean orientation of one segment over a window of frames: the sign-aligned quaternion mean
-/// (q and −q are one rotation), enough for the nearby samples of a calibration window.
-inline Quaternion meanOrientation(const std::vector<const HumanFrame*>& window, int segment) {
-  const Eigen::Vector4d reference = window.front()->orientations[segment].coeffs();
-  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-  for (const HumanFrame* f : window) {
-    const Eigen::Vector4d q = f->orientations[segment].coeffs();
-    sum += q.dot(reference) < 0 ? Eigen::Vector4d(-q) : q;
-  }
-  return Quaternion(Eigen::Vector4d(sum.normalized()));
 }
 
 }  // namespace detail
@@ -463,7 +450,7 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
   const int pelvis = motion.findSegment(file.baseLink >= 0 ? file.links[file.baseLink].human
                                                            : std::string("Pelvis"));
   if (pose && pelvis >= 0) {
-    const Vector3 human = detail::meanOrientation(window, pelvis).toRotationMatrix().col(0);
+    const Vector3 human = meanOrientation(window, pelvis).toRotationMatrix().col(0);
     const Vector3 robotFront = data.oMb[0].R * file.robotForward;
     const double turn =
         std::atan2(robotFront.y(), robotFront.x()) - std::atan2(human.y(), human.x());
@@ -476,6 +463,11 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     map.turnSegment = pelvis;
     map.turnReferenceYaw = std::atan2(robotFront.y(), robotFront.x());
   }
+  // The links the file gives no rotation, calibrated together at the file's posture.
+  LinkMap calibrated;
+  calibrated.segments = map.segments;
+  calibrated.robotWorld_R_humanWorld = Y;
+  std::vector<std::size_t> calibratedLinks;
   for (std::size_t i = 0; i < file.links.size(); ++i) {
     const MappingFile::Link& l = file.links[i];
     const std::string at = src + ":" + std::to_string(l.line) + ": ";
@@ -484,17 +476,19 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     if (segment < 0)
       throw Error(at + "human segment '" + l.human + "' is not in " + motion.source +
                   " (mark the link 'optional: true' if it may be absent)");
-    const int frame = robot.findFrame(l.robot);
-    if (frame < 0) throw Error(at + "robot '" + robot.name() + "' has no link '" + l.robot + "'");
-    Matrix3 H_R_R;
-    if (l.rotation) {
-      H_R_R = *l.rotation;
-    } else {
-      const Quaternion mean = detail::meanOrientation(window, segment);
-      const Matrix3 I_R_R = updateFramePlacement(robot, data, frame).R;
-      H_R_R = orthonormalize((Y * mean.toRotationMatrix()).transpose() * I_R_R);
+    if (robot.findFrame(l.robot) < 0)
+      throw Error(at + "robot '" + robot.name() + "' has no link '" + l.robot + "'");
+    if (!l.rotation) {
+      calibratedLinks.push_back(map.links.size());
+      calibrated.links.push_back({l.robot, segment});
     }
-    map.links.push_back({l.robot, segment, H_R_R, l.weight, l.gain});
+    map.links.push_back(
+        {l.robot, segment, l.rotation.value_or(Matrix3::Identity()), l.weight, l.gain});
+  }
+  if (!calibratedLinks.empty()) {
+    calibrateLinkMap(calibrated, robot, Pose{}, s, window);
+    for (std::size_t j = 0; j < calibratedLinks.size(); ++j)
+      map.links[calibratedLinks[j]].H_R_R = calibrated.links[j].H_R_R;
   }
   map.headingLink = file.baseLink;
   return map;

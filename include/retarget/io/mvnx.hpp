@@ -104,7 +104,7 @@ inline Motion readMvnxString(const std::string& xml, const std::string& file = "
     const std::vector<double> q = detail::mvnxNumbers(orientation, 4 * n, file);
     for (std::size_t i = 0; i < n; ++i) {
       const Quaternion quat(q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]);
-      if (std::abs(quat.norm() - 1.0) > 1e-3)
+      if (!isUnitQuaternion(quat))
         throw Error(file + ":" + std::to_string(orientation->GetLineNum()) +
                     ": <orientation>: segment '" + motion.segments[i] +
                     "' has a quaternion of norm " + std::to_string(quat.norm()));

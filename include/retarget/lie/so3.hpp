@@ -106,6 +106,28 @@ inline Matrix3 rpy(double roll, double pitch, double yaw) {
          axisAngle(Vector3::UnitX(), roll);
 }
 
+/// Largest entry of |RᵀR − I| for a matrix taken as a rotation (input checks everywhere).
+inline constexpr double kRotationTolerance = 1e-6;
+/// How far from 1 the norm of a quaternion read from a file or given for calibration may be
+/// (files keep 6 to 9 digits); within it, the quaternion is normalised.
+inline constexpr double kUnitQuaternionTolerance = 1e-3;
+/// The same for a streamed target (Retargeter::setTarget): suits stream single-precision
+/// values, often unnormalised; beyond 10 % the sample is a glitch, not round-off.
+inline constexpr double kStreamedQuaternionTolerance = 0.1;
+
+/// Whether R is a finite rotation matrix: orthonormal within `tolerance`, determinant > 0.
+inline bool isRotation(const Matrix3& R, double tolerance = kRotationTolerance) {
+  return R.allFinite() &&
+         (R.transpose() * R - Matrix3::Identity()).cwiseAbs().maxCoeff() <= tolerance &&
+         R.determinant() > 0.0;
+}
+
+/// Whether q is finite with a norm within `tolerance` of 1.
+inline bool isUnitQuaternion(const Quaternion& q, double tolerance = kUnitQuaternionTolerance) {
+  const double norm = q.norm();
+  return std::isfinite(norm) && std::abs(norm - 1.0) <= tolerance;
+}
+
 /// Projects a matrix that is a rotation up to round-off back onto SO(3) (through a normalised
 /// quaternion); used to stop drift after many integrated steps. Not for arbitrary matrices.
 inline Matrix3 orthonormalize(const Matrix3& m) {

@@ -19,11 +19,6 @@ inline bool isFinite(const Pose& pose) {
   return pose.R.allFinite() && pose.p.allFinite();
 }
 
-inline bool isRotation(const Matrix3& r) {
-  return (r.transpose() * r - Matrix3::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
-         r.determinant() > 0.0;
-}
-
 /// Adds `part` (expressed in the body frame via body_M_part) to the running body inertial.
 inline Inertial mergeInertial(const Inertial& body, const Inertial& part, const Pose& body_M_part) {
   if (part.mass <= 0.0) return body;
@@ -86,7 +81,7 @@ inline Model buildModel(const ModelDescription& description, Base base) {
            description.joints[slot].name + "' and '" + joint.name + "'");
     slot = static_cast<int>(j);
     childJoints[parent->second].push_back(static_cast<int>(j));
-    if (!detail::isFinite(joint.origin) || !detail::isRotation(joint.origin.R))
+    if (!detail::isFinite(joint.origin) || !isRotation(joint.origin.R))
       fail(jname + " has an invalid origin");
     if (joint.type != JointType::Fixed) {
       if (!joint.axis.allFinite() || joint.axis.norm() < 1e-12)

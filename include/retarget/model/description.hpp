@@ -3,6 +3,7 @@
 // the plain-data input of buildModel (model.hpp); the URDF loader fills it from a file and the
 // model generators fill it in code, so the model builder never depends on a parser.
 
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -35,6 +36,13 @@ struct JointLimits {
   double upper = kInfinity;
   double velocity = kInfinity;
   double effort = kInfinity;
+
+  /// Whether s is on a position limit: within 1e-9 · (1 + |s|) of it, the round-off of a
+  /// clamped and integrated coordinate (what the summaries and the report count as a contact).
+  bool touches(double s) const {
+    const double margin = 1e-9 * (1 + std::abs(s));
+    return s <= lower + margin || s >= upper - margin;
+  }
 };
 
 /// Mass properties of one link: mass, centre of mass in the link frame, rotational inertia about

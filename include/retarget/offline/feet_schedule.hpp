@@ -1,0 +1,127 @@
+#pragma once
+// Which feet are on the ground, frame by frame, in the offline loop: the person's (the whole
+// take first, so that a preview can look ahead), then the robot's, which with balance follows
+// the person through a ContactSchedule (a lift-off waits for the weight) and otherwise as it is.
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "retarget/constraints/center_of_mass_support.hpp"
+#include "retarget/constraints/foot_contact.hpp"
+#include "retarget/constraints/support_polygon.hpp"
+#include "retarget/io/mapping.hpp"
+#include "retarget/io/motion.hpp"
+#include "retarget/kinematics/center_of_mass.hpp"
+#include "retarget/kinematics/forward_kinematics.hpp"
+#include "retarget/offline/contact_schedule.hpp"
+#include "retarget/offline/stance_detector.hpp"
+
+namespace retarget {
+
+using FeetFlags = std::array<bool, StanceDetector::kMaxFeet>;
+
+/// The person's feet over a whole take: stance[k][i] (foot i bears weight at frame k; every
+/// foot at frame 0), and liftingSoon[k][i] (it does and lifts within `preview` seconds).
+struct PersonStance {
+  std::vector<FeetFlags> stance, liftingSoon;
+};
+
+/// MVNX contacts when the file has them for two feet, else height (above the lower foot) and
+/// speed (StanceDetector).
+inline PersonStance personStance(const Motion& motion, const MappingFile& file,
+                                 const std::array<int, StanceDetector::kMaxFeet>& footSegments,
+                                 int feet, double preview) {
+  const std::size_t frames = motion.frames.size();
+  PersonStance p{std::vector<FeetFlags>(frames, FeetFlags{true, true, true, true}),
+                 std::vector<FeetFlags>(frames, FeetFlags{})};
+  StanceDetector detector(footSegments, feet);
+  const bool mvnxContacts = !motion.footContacts.empty() && feet == 2;
+  for (std::size_t k = 1; k < frames; ++k) {
+    detector.update(motion.frames[k], motion.frames[k].time - motion.frames[k - 1].time);
+    for (int i = 0; i < feet; ++i) {
+      bool stance = detector.stance(i);
+      if (mvnxContacts) {
+        const auto& c = motion.footContacts[k];  // LeftHeel, LeftToe, RightHeel, RightToe
+        const bool left = file.feet[std::size_t(i)].side == "left";
+        stance = left ? (c[0] || c[1]) : (c[2] || c[3]);
+      }
+      p.stance[k][std::size_t(i)] = stance;
+    }
+  }
+  for (int i = 0; i < feet; ++i) {
+    double nextLiftOff = std::numeric_limits<double>::infinity();
+    for (std::size_t k = frames; k-- > 0;) {
+      const bool stance = p.stance[k][std::size_t(i)];
+      if (!stance) nextLiftOff = motion.frames[k].time;
+      p.liftingSoon[k][std::size_t(i)] = stance && nextLiftOff - motion.frames[k].time <= preview;
+    }
+  }
+  return p;
+}
+
+/// The robot's feet: with a schedule (balance), a lift-off waits for the weight; else the
+/// person's stance as it is.
+class RobotFeet {
+ public:
+  static constexpr double kGrounded = 0.002;  // m: a sole whose lowest corner is this low is down
+
+  RobotFeet(const PersonStance& person, int feet, bool scheduled)
+      : person_(person), feet_(feet), scheduled_(scheduled && feet > 0), schedule_(feet) {}
+
+  /// Frame k's schedule from the robot's posture before it (base, s); `data` is a workspace.
+  void update(std::size_t k, const Model& model, Data& data, const Pose& base,
+              const Eigen::VectorXd& s, const std::vector<Sole>& soles, double interval) {
+    if (!scheduled_) return;
+    forwardKinematics(model, data, base, s);
+    const Vector3 com = centerOfMass(model, data);
+    FeetFlags grounded{};
+    for (int i = 0; i < feet_; ++i) {
+      const Sole& foot = soles[std::size_t(i)];
+      const Pose sole = foot.pose(model, data);
+      for (int c = 0; c < 4; ++c)
+        corners_[std::size_t(i)][std::size_t(c)] = foot.corner(sole, c).head<2>();
+      grounded[std::size_t(i)] = foot.lowestCorner(sole) < kGrounded;
+    }
+    schedule_.update(person_.stance[k].data(), person_.liftingSoon[k].data(), com.head<2>(),
+                     corners_.data(), interval, grounded.data());
+  }
+
+  bool scheduled() const { return scheduled_; }
+  /// What the measurements and the CoM count as a foot on the ground: with the schedule, a foot
+  /// in contact whose sole is down (a landing foot is not yet support) ...
+  bool stance(std::size_t k, int foot) const {
+    return scheduled_ ? schedule_.onGround(foot) : person_.stance[k][std::size_t(foot)];
+  }
+  /// ... while FootContact holds every foot in contact, landing ones too.
+  bool contact(std::size_t k, int foot) const {
+    return scheduled_ ? schedule_.contact(foot) : person_.stance[k][std::size_t(foot)];
+  }
+  /// Which feet the CoM must be over.
+  bool support(std::size_t k, int foot) const {
+    return scheduled_ ? schedule_.support(foot) : stance(k, foot);
+  }
+
+  /// Frame k's feet on the retargeter's FootContact and CenterOfMassSupport.
+  template <class R>
+  void applyTo(R& rt, std::size_t k) const {
+    for (int i = 0; i < feet_; ++i) {
+      rt.template constraint<FootContact>().setStance(i, contact(k, i));
+      rt.template constraint<CenterOfMassSupport>().setStance(i, support(k, i));
+      rt.template constraint<CenterOfMassSupport>().setContact(i, stance(k, i));
+    }
+  }
+
+  const ContactSchedule& schedule() const { return schedule_; }
+
+ private:
+  const PersonStance& person_;
+  int feet_;
+  bool scheduled_;
+  ContactSchedule schedule_;
+  std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> corners_{};
+};
+
+}  // namespace retarget
