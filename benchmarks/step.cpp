@@ -116,7 +116,9 @@ void stepBenchmark(benchmark::State& state, const Robot& robot, const Retargeter
       activeBounds += b == BoundState::Lower || b == BoundState::Upper;
     iterations += rt.qpSolution().iterations;
     if constexpr (requires { rt.backend().starts(); })
-      if (!rt.usesTreeSolver()) restarts += rt.backend().starts() - 1;
+      restarts += rt.backend().starts() - 1;
+    else if constexpr (requires { rt.backend().dense().starts(); })
+      if (rt.qpPath() == QpPath::Dense) restarts += rt.backend().dense().starts() - 1;
     ticks += 1;
   }
   state.counters["nv"] = model.nv();
@@ -125,7 +127,7 @@ void stepBenchmark(benchmark::State& state, const Robot& robot, const Retargeter
   state.counters["qp_iterations"] = iterations / ticks;
   state.counters["not_ok"] = failures;
   state.counters["qp_restarts"] = restarts / ticks;  // extra factorisations per tick
-  state.counters["tree"] = rt.usesTreeSolver();
+  state.counters["tree"] = rt.qpPath() == QpPath::Tree;
 }
 
 /// The soles of the robots whose balance is benchmarked (as in their configs/).
@@ -177,8 +179,8 @@ void balanceBenchmark(benchmark::State& state, const Robot& robot) {
     ticks += 1;
   }
   state.counters["nv"] = model.nv();
-  state.counters["rows"] = rt.qpProblem().inequalities();
-  state.counters["equalities"] = rt.qpProblem().equalities();
+  state.counters["rows"] = rt.qpProblem().dense.inequalities();
+  state.counters["equalities"] = rt.qpProblem().dense.equalities();
   state.counters["qp_iterations"] = iterations / ticks;
   state.counters["relaxed"] = relaxed / ticks;  // share of ticks with rows relaxed
 }
@@ -195,14 +197,13 @@ void add(const std::string& name, const Robot& robot, RetargeterOptions options 
 
 const bool registered = [] {
   for (const Robot& robot : robots()) {
-    add<LogMap, ActiveSet>("step/" + robot.name, robot);
+    using Exact = TreeOrDense<ActiveSet>;
+    add<LogMap, Exact>("step/" + robot.name, robot);
     if (robot.name == "icub" || robot.name == "humanoid") {
-      add<SkewVee, ActiveSet>("step/" + robot.name + "/skewvee", robot);
-      add<QuaternionError, ActiveSet>("step/" + robot.name + "/quaternion", robot);
+      add<SkewVee, Exact>("step/" + robot.name + "/skewvee", robot);
+      add<QuaternionError, Exact>("step/" + robot.name + "/quaternion", robot);
       add<LogMap, DampedLeastSquares>("step/" + robot.name + "/dls", robot);
-      RetargeterOptions dense;
-      dense.treeSolver = false;
-      add<LogMap, ActiveSet>("step/" + robot.name + "/dense", robot, dense);
+      add<LogMap, ActiveSet>("step/" + robot.name + "/dense", robot);
     }
     if (!solesOf(robot.name).empty())
       benchmark::RegisterBenchmark(("step/" + robot.name + "/balance").c_str(),

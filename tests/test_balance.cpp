@@ -19,12 +19,12 @@
 #include "retarget/generators/human_motion.hpp"
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
-#include "retarget/offline/retarget_motion.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/offline/contact_schedule.hpp"
-#include "retarget/retargeting/retargeter.hpp"
+#include "retarget/offline/retarget_motion.hpp"
 #include "retarget/offline/stance_detector.hpp"
+#include "retarget/retargeting/retargeter.hpp"
 #include "robot_motion.hpp"
 #include "support.hpp"
 
@@ -384,18 +384,19 @@ TEST_CASE("Foot contact: an impossible correction holds the feet still", "[balan
 TEST_CASE("Retargeter: an iteration limit holds the posture", "[balance]") {
   const Model model = humanoid();
   const LinkMap map = test::selfMap(model);
-  for (const bool tree : {true, false}) {
+  const auto run = [&]<class Backend>(bool tree) {
     CAPTURE(tree);
-    RetargeterOptions options;
-    options.treeSolver = tree;
-    DefaultRetargeter rt(model, map, options);
-    REQUIRE(rt.usesTreeSolver() == tree);
+    Retargeter<LogMap, Backend, JointPositionLimits, JointVelocityLimits> rt(model, map);
+    REQUIRE((rt.qpPath() == QpPath::Tree) == tree);
     Wander wander(model, map);
     rt.initialize(wander.still);
-    rt.backend().options.maxIterations = 1;
-    rt.backend().options.warmStart = false;
-    rt.treeBackend().options.maxIterations = 1;
-    rt.treeBackend().options.warmStart = false;
+    if constexpr (requires { rt.backend().tree(); }) {
+      rt.backend().tree().options.maxIterations = 1;
+      rt.backend().tree().options.warmStart = false;
+    } else {
+      rt.backend().options.maxIterations = 1;
+      rt.backend().options.warmStart = false;
+    }
     int limited = 0;
     for (int k = 0; k < 50; ++k) {
       rt.setTargets(wander.next(2.5));  // far beyond the limits: many bounds to add
@@ -411,7 +412,9 @@ TEST_CASE("Retargeter: an iteration limit holds the posture", "[balance]") {
     std::printf("iteration limit of 1 (%s): %d of 50 steps held\n", tree ? "tree" : "dense",
                 limited);
     CHECK(limited > 0);
-  }
+  };
+  run.template operator()<TreeOrDense<ActiveSet>>(true);
+  run.template operator()<ActiveSet>(false);
 }
 
 // ------------------------------------------------------------------ the contact schedule

@@ -391,10 +391,11 @@ AgainstStaticOptimum againstStaticOptimum(const Model& robot, const MappingFile&
     HumanFrame held = motion.frames[k];
     for (Vector3& w : held.angularVelocities) w.setZero();
     still.setTargets(held);
-    Eigen::VectorXd before;
+    Eigen::VectorXd before = still.jointPositions();
     double lowestOfLast = std::numeric_limits<double>::infinity();
     for (int it = 0; it < 500; ++it) {
-      before = still.jointPositions();
+      std::copy_n(still.jointPositions().data(), before.size(),
+                  before.data());  // (GCC 12 warns of a false use-after-free on the assignment)
       still.step(dt);
       if (it >= 490) lowestOfLast = std::min(lowestOfLast, logPotential(still));
     }

@@ -16,7 +16,9 @@
 
 #include "allocation_counter.hpp"
 #include "retarget/constraints/base_velocity_limits.hpp"
+#include "retarget/constraints/foot_contact.hpp"
 #include "retarget/constraints/linear_joint_coupling.hpp"
+#include "retarget/kinematics/jacobian.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/qp/damped_least_squares.hpp"
 #include "retarget/retargeting/retargeter.hpp"
@@ -38,7 +40,8 @@ template <class ErrorMap>
 Tracking selfRetarget(const Model& model, double rate, double seconds, std::uint64_t seed) {
   const LinkMap map = test::selfMap(model);
   const test::SmoothMotion motion(model, seed);
-  Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map);
+  Retargeter<ErrorMap, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits> rt(model,
+                                                                                            map);
   rt.initialize(test::selfFrame(model, motion, map, 0.0));
   const double dt = 1.0 / rate;
   Tracking out;
@@ -429,11 +432,12 @@ TEST_CASE("Fixed base: the human's heading is turned onto the robot's", "[retarg
   const Matrix3 turn = axisAngle(Vector3::UnitZ(), 170.0 / kDeg);
   HumanFrame frame = test::selfFrame(model, motion, map, 0.0);
   for (Quaternion& q : frame.orientations) q = Quaternion(turn * q.toRotationMatrix());
-  Retargeter<SkewVee, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map);
+  Retargeter<SkewVee, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits> rt(model,
+                                                                                           map);
   LinkMap withHeading = map;
   withHeading.headingLink = 0;  // torso_1: the first body above the fixed root
-  Retargeter<SkewVee, ActiveSet, JointPositionLimits, JointVelocityLimits> aligned(model,
-                                                                                   withHeading);
+  Retargeter<SkewVee, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits> aligned(
+      model, withHeading);
   aligned.initialize(frame);
   CHECK(angleBetween(aligned.headingAlignment(), turn.transpose()) < 0.3);
   CHECK(aligned.trackingErrors().maxCoeff() < 1e-6);
@@ -584,8 +588,8 @@ TEST_CASE("The step allocates nothing", "[retargeter]") {
   twoSubsteps.substeps = 2;
   Retargeter<QuaternionError, DampedLeastSquares, JointPositionLimits> dls(model, map, twoSubsteps);
   DefaultRetargeter tree(model, map);  // bounds only: the tree solver's path
-  REQUIRE(!rt.usesTreeSolver());
-  REQUIRE(tree.usesTreeSolver());
+  REQUIRE(rt.qpPath() == QpPath::Dense);
+  REQUIRE(tree.qpPath() == QpPath::Tree);
   WildTargets wild(static_cast<int>(map.segments.size()), 1);
   rt.initialize(wild.next());
   dls.initialize(wild.frame);
@@ -645,13 +649,11 @@ TEST_CASE("The tree-sparse normal matrix (and the tree QP) equals the dense Σ w
     LinkMap map = test::selfMap(model);
     std::mt19937_64 rng(17);
     for (MappedLink& link : map.links) link.weight = uniformIn(rng, 0.0, 3.0);
-    for (const bool tree : {false, true}) {
+    const auto check = [&]<class Backend>(bool tree) {
       RetargeterOptions options;
       options.regularization = 1e-3;
       options.baseRegularization = 2e-3;
-      options.treeSolver = tree;
-      Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits> rt(model, map,
-                                                                                 options);
+      Retargeter<LogMap, Backend, JointPositionLimits, JointVelocityLimits> rt(model, map, options);
       const test::SmoothMotion motion(model, 23);
       rt.initialize(test::selfFrame(model, motion, map, 0.0));
       for (int round = 0; round < 2; ++round) {
@@ -683,17 +685,18 @@ TEST_CASE("The tree-sparse normal matrix (and the tree QP) equals the dense Σ w
         for (int k = 0; k < nv; ++k)
           H(k, k) += k < model.baseDofs() ? options.baseRegularization : options.regularization;
         // The tree solver's problem (when the robot has no shared columns) is the same QP.
-        const QpProblem assembled =
-            rt.usesTreeSolver() ? rt.treeQpProblem().toDense() : rt.qpProblem();
+        const QpProblem assembled = rt.qpProblem().assembled();
         CHECK((assembled.H - H).cwiseAbs().maxCoeff() < 1e-12 * (1 + H.cwiseAbs().maxCoeff()));
         CHECK((assembled.g - g).cwiseAbs().maxCoeff() < 1e-9 * (1 + g.cwiseAbs().maxCoeff()));
       }
-    }
+    };
+    check.template operator()<ActiveSet>(false);
+    check.template operator()<TreeOrDense<ActiveSet>>(true);
   }
 }
 
 TEST_CASE("The tree solver steps as the dense ActiveSet does, limits active", "[retargeter]") {
-  // Guards Options::treeSolver end to end: the per-body problem the step builds (weights,
+  // Guards the TreeOrDense backend end to end: the per-body problem the step builds (weights,
   // targets, mimic multipliers, the base's terms, the bounds) and TreeActiveSet's warm starts
   // over a stream, against the dense path on the same robot and stream. The targets are the
   // robot's own motion turned by up to 0.9 rad per link, so that joint position and velocity
@@ -705,10 +708,9 @@ TEST_CASE("The tree solver steps as the dense ActiveSet does, limits active", "[
   for (const Model& model : models) {
     CAPTURE(model.name(), model.floatingBase());
     const LinkMap map = test::selfMap(model);
-    RetargeterOptions dense;
-    dense.treeSolver = false;
-    DefaultRetargeter tree(model, map), reference(model, map, dense);
-    REQUIRE(!reference.usesTreeSolver());
+    DefaultRetargeter tree(model, map);
+    Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits> reference(model, map);
+    REQUIRE(reference.qpPath() == QpPath::Dense);
     const test::SmoothMotion motion(model, 41);
     const auto frame = [&](double t) {
       HumanFrame f = test::selfFrame(model, motion, map, t);
@@ -739,9 +741,9 @@ TEST_CASE("The tree solver steps as the dense ActiveSet does, limits active", "[
     std::printf(
         "tree solver vs dense, %-9s %s: %s, max difference %.1e, %.1f active bounds per tick\n",
         model.name().c_str(), model.floatingBase() ? "floating" : "fixed",
-        tree.usesTreeSolver() ? "tree" : "dense (shared columns)", worst, active / 300);
+        tree.qpPath() == QpPath::Tree ? "tree" : "dense (shared columns)", worst, active / 300);
     CHECK(worst < 1e-8);
-    if (tree.usesTreeSolver()) activeOnTree += active, ticksOnTree += 300;
+    if (tree.qpPath() == QpPath::Tree) activeOnTree += active, ticksOnTree += 300;
   }
   CHECK(activeOnTree / ticksOnTree > 1.0);  // the limits were exercised
 }
@@ -763,7 +765,7 @@ TEST_CASE("An idle base translation is fixed at its optimum, 0", "[retargeter]")
     for (int k = 1; k <= 20; ++k) {
       rt.setTargets(test::selfFrame(model, motion, map, 0.05 * k));
       REQUIRE(rt.step(0.01) == Status::Ok);
-      QpProblem free = rt.usesTreeSolver() ? rt.treeQpProblem().toDense() : rt.qpProblem();
+      QpProblem free = rt.qpProblem().assembled();
       for (int i = 0; i < 3; ++i) {
         CHECK((free.lower[i] == free.upper[i]) == !track);
         free.lower[i] = -std::numeric_limits<double>::infinity();
@@ -812,4 +814,59 @@ TEST_CASE("Floating base: the base follows its segment's position when asked", "
   HumanFrame noPositions = test::selfFrame(model, motion, map, 0.02);
   noPositions.positions.clear();
   CHECK(rt.setTargets(noPositions) == Status::InvalidTarget);
+}
+
+TEST_CASE("A tick as data: tick(input) is setTargets then step, output() copies whole",
+          "[retargeter]") {
+  // Guards the input and output structs a host logs and replays: tick() must take the frame
+  // and dt exactly as setTargets + step do (bit for bit), and output() must hold the same
+  // joints, velocity, base and statuses as the accessors.
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 13);
+  DefaultRetargeter a(model, map), b(model, map);
+  a.initialize(test::selfFrame(model, motion, map, 0.0));
+  b.initialize(test::selfFrame(model, motion, map, 0.0));
+  std::vector<TickOutput> log;
+  for (int k = 1; k <= 50; ++k) {
+    const TickInput input{test::selfFrame(model, motion, map, 0.01 * k), 0.01};
+    REQUIRE(a.tick(input) == Status::Ok);
+    b.setTargets(input.frame);
+    REQUIRE(b.step(input.dt) == Status::Ok);
+    CHECK(a.output().joints == b.jointPositions());
+    CHECK(a.output().velocity == b.velocity());
+    CHECK(a.output().base.R == b.basePose().R);
+    CHECK(a.output().base.p == b.basePose().p);
+    CHECK(a.output().jointVelocities() == b.jointVelocities());
+    log.push_back(a.output());
+  }
+  CHECK(log.back().joints == a.jointPositions());  // a copy, not a view
+  CHECK(log.front().joints != log.back().joints);
+  CHECK(a.tick({test::selfFrame(model, motion, map, 1.0), -1.0}) == Status::InvalidTimeStep);
+  CHECK(a.output().status == Status::InvalidTimeStep);
+  CHECK(a.output().velocity.isZero(0.0));
+}
+
+TEST_CASE("A constraint whose rows change after set-up holds the output", "[retargeter]") {
+  // Guards the row layout: a foot added through constraint<FootContact>() after the QP was
+  // sized would write beyond its rows. The step must refuse (InvalidConstraints, output held,
+  // velocity zero) rather than write out of range, in every later step too.
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 3);
+  Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact> rt(model,
+                                                                                          map);
+  rt.initialize(test::selfFrame(model, motion, map, 0.0));
+  rt.setTargets(test::selfFrame(model, motion, map, 0.01));
+  REQUIRE(rt.step(0.01) == Status::Ok);
+  rt.constraint<FootContact>().addFoot("l_sole", 0.16, 0.08);
+  const Eigen::VectorXd before = rt.jointPositions();
+  for (int k = 2; k < 5; ++k) {
+    rt.setTargets(test::selfFrame(model, motion, map, 0.01 * k));
+    CHECK(rt.step(0.01) == Status::InvalidConstraints);
+    CHECK(rt.jointPositions() == before);
+    CHECK(rt.velocity().isZero(0.0));
+  }
+  CHECK(std::string(toString(Status::InvalidConstraints)).find("after set-up") !=
+        std::string::npos);
 }

@@ -19,8 +19,8 @@
 namespace retarget {
 
 template <class ErrorMap>
-using OfflineRetargeter = Retargeter<ErrorMap, ActiveSet, JointPositionLimits, JointVelocityLimits,
-                                     FootContact, CenterOfMassSupport>;
+using OfflineRetargeter = Retargeter<ErrorMap, TreeOrDense<ActiveSet>, JointPositionLimits,
+                                     JointVelocityLimits, FootContact, CenterOfMassSupport>;
 
 /// Leg length (thigh + shank) of the robot (origins of the links the mapping gives UpperLeg,
 /// LowerLeg and Foot, at the neutral posture) over the person's (those segments' positions in
