@@ -1,6 +1,6 @@
 #pragma once
-// Robots and the links a whole-body retargeting maps on each (from ../shared/data/PROVENANCE.md
-// §1.2), plus per-call timing that reports median, p99 and max, not only the mean.
+// Robots and the links a whole-body retargeting maps on each (the links of their mapping files in
+// configs/), plus per-call timing that reports median, p99 and max, not only the mean.
 
 #include <benchmark/benchmark.h>
 

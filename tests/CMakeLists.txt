@@ -62,7 +62,7 @@ add_test(NAME install.consumer_builds_against_installed_package
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 
 # A backend that ignores rows with a constraint that writes them must fail to compile, with a
-# sentence (DESIGN §3 / STYLE: "an impossible combination fails at compile time").
+# sentence (docs/design.md §3: "an impossible combination fails to compile with a sentence").
 add_executable(retarget_compile_fail_rows EXCLUDE_FROM_ALL compile_fail/rows_without_inequalities.cpp)
 target_link_libraries(retarget_compile_fail_rows PRIVATE retarget::retarget)
 add_test(NAME compile_fail.rows_without_inequalities

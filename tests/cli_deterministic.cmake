@@ -1,4 +1,4 @@
-# Determinism across processes (issue 8): the same command twice writes byte-identical CSV.
+# Determinism across processes: the same command twice writes byte-identical CSV.
 # Catches anything that depends on addresses, uninitialised memory, threads or a clock.
 foreach(run a b)
   execute_process(COMMAND ${CLI} demo --out ${WORK_DIR}/deterministic_${run}.csv

@@ -1,4 +1,4 @@
-// Balance (issue 7): CenterOfMassSupport and FootContact. What each CoM test guards:
+// Balance: CenterOfMassSupport and FootContact. What each CoM test guards:
 //  - the support hull is the convex hull of the stance soles' corners (every corner inside,
 //    every vertex a corner, counter-clockwise), from forward kinematics computed here;
 //  - a person leaning far forward, retargeted with the constraint: after every step the robot's

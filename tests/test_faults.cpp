@@ -1,4 +1,4 @@
-// Streaming faults and determinism (issue 8, docs/reliability.md). What each test guards:
+// Streaming faults and determinism (docs/reliability.md). What each test guards:
 //  - a long random stream of faults (dropped and repeated frames, NaN/Inf, non-unit and zero
 //    quaternions, huge angular velocities, dt = 0, negative, NaN and huge dt, 180° jumps,
 //    postures far beyond the joint limits), between stretches of good data, over every robot:

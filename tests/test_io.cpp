@@ -1,5 +1,5 @@
-// Motion readers (issue 5). What each test guards:
-//  - the shared recordings parse with the counts PROVENANCE.md states (frames, segments,
+// Motion readers. What each test guards:
+//  - the shared recordings parse with the counts their sources state (frames, segments,
 //    calibration frames), with unit quaternions and increasing times;
 //  - MVNX angular velocities are world-frame: they agree with central differences of the
 //    orientations (catches a body-frame or left/right-multiplication mix-up);

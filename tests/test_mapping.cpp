@@ -1,4 +1,4 @@
-// Mapping files and the path from files to robot motion (issue 5). What each test guards:
+// Mapping files and the path from files to robot motion. What each test guards:
 //  - the issue's minimal mapping form parses; every malformed form fails naming file and line;
 //  - resolution against a robot and a motion names the missing link or segment;
 //  - calibration gives H_R_R = (I_R_H)ᵀ I_R_R in the shared pose;
@@ -473,7 +473,7 @@ TEST_CASE("Robots from CMU clips, one step per frame: against the static optimum
 
 TEST_CASE("retargetMotion: velocity limits hold between frames; --converge trades them for fit",
           "[mapping]") {
-  // Guards the velocity limits over whole frames in the offline loop (DESIGN §6: a Python IK
+  // Guards the velocity limits over whole frames in the offline loop (design.md §5: a Python IK
   // tool overshot them 27×), the summary's count of frames that exceed them, and what
   // --converge buys: a lower error, and frames faster than the robot can move.
   if (!test::haveSharedData()) {

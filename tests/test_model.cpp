@@ -220,7 +220,7 @@ TEST_CASE("shared robots load with the expected sizes", "[model][urdf][shared]")
     std::string name;
     int variables, frames;
   };
-  // From ../shared/data/PROVENANCE.md §1.1: NAO's 42 moving joints minus 1 hip and 16 finger
+  // NAO's 42 moving joints (as its URDF lists them) minus 1 hip and 16 finger
   // mimics leave 25 variables; every link is a frame.
   const std::vector<Expected> expected = {{"icub", 32, 213},   {"nao", 25, 79},
                                           {"atlas", 30, 70},   {"baxter", 15, 49},

@@ -1,4 +1,4 @@
-// The retargeter (DESIGN §2.3, issue 4). What each test guards:
+// The retargeter (design.md §2.3). What each test guards:
 //  - self-retargeting: a robot fed its own link orientations recovers its joint trajectory
 //    (catches wrong Jacobian columns, signs, error maps, integration, the heading alignment);
 //  - limits: integrated joints never leave their limits, velocities never exceed theirs, over
@@ -506,7 +506,7 @@ std::tuple<double, Status, std::uint32_t> conflictingRows(double firstBound, dou
 }  // namespace
 
 TEST_CASE("Conflicting rows: the later constraint is relaxed, the earlier holds", "[retargeter]") {
-  // Guards the fixed priority order of the infeasibility fallback (issue 8): constraints listed
+  // Guards the fixed priority order of the infeasibility fallback: constraints listed
   // first win; the step reports ConstraintsInfeasible and which constraint gave way; the bounds
   // (joint limits) are never relaxed.
   {  // p + r ≤ 0.5 first (bit 2), p + r ≥ 0.6 second (bit 3): the second gives way
@@ -869,4 +869,55 @@ TEST_CASE("A constraint whose rows change after set-up holds the output", "[reta
   }
   CHECK(std::string(toString(Status::InvalidConstraints)).find("after set-up") !=
         std::string::npos);
+}
+
+// The shortest working examples of docs/design.md §4, compiled and run as written there.
+namespace design_examples {
+struct HalfAngle {  // |E| = θ/2: a softer pull far from the target
+  static Vector3 error(const Matrix3& desired, const Matrix3& current) {
+    return 0.5 * log(desired * current.transpose());
+  }
+};
+static_assert(RotationError<HalfAngle>);
+
+class KneeSpeed {  // |ṡ_knee| ≤ 2 rad/s
+ public:
+  static constexpr bool needsRows = false;
+  static constexpr bool readsBodyPositions = false;
+  explicit KneeSpeed(const Model& m) : column_(m.column(m.variableIndex("r_knee"))) {}
+  int rows() const { return 0; }
+  void apply(const ConstraintContext&, QpProblem& p, int) noexcept {
+    tightenBounds(p, column_, -2.0, 2.0);
+  }
+
+ private:
+  int column_;
+};
+static_assert(RetargetingConstraint<KneeSpeed>);
+}  // namespace design_examples
+
+TEST_CASE("The design page's error map and constraint work as written", "[retargeter]") {
+  // Guards the docs' examples (a new error map, a new constraint): they compile against the
+  // concepts, a retargeter takes them on the tree path, and each does what its comment says.
+  using namespace design_examples;
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 9);
+  Retargeter<HalfAngle, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits, KneeSpeed>
+      rt(model, map);
+  REQUIRE(rt.qpPath() == QpPath::Tree);
+  rt.initialize(test::selfFrame(model, motion, map, 0.0));
+  const int knee = model.variableIndex("r_knee");
+  double fastest = 0.0;
+  for (int k = 1; k <= 200; ++k) {
+    rt.setTargets(test::selfFrame(model, motion, map, 0.05 * k));  // fast: 10× the stream
+    REQUIRE(rt.step(0.005) == Status::Ok);
+    fastest = std::max(fastest, std::abs(rt.jointVelocities()[knee]));
+  }
+  CHECK(fastest <= 2.0 + 1e-12);
+  CHECK(fastest > 1.9);  // the bound was reached, so it is what held the knee
+  // HalfAngle halves the log map's error: the error vector's norm is θ/2.
+  const Matrix3 R = exp(Vector3(0.3, -0.2, 0.5));
+  CHECK(std::abs(HalfAngle::error(R, Matrix3::Identity()).norm() -
+                 0.5 * angleBetween(R, Matrix3::Identity())) < 1e-15);
 }

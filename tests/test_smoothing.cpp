@@ -1,4 +1,4 @@
-// Smoothing for the controller (issue 7): the minimum-jerk filter and the gain schedule.
+// Smoothing for the controller: the minimum-jerk filter and the gain schedule.
 // What each filter test guards:
 //  - the step response equals the analytic response of the continuous law
 //    x''' = (60/T³)(r − x) − (36/T²)x' − (9/T)x'' (partial fractions over the roots of its
@@ -142,7 +142,7 @@ TEST_CASE("Minimum jerk: update allocates nothing", "[filters]") {
   CHECK(counter.count() == 0);
 }
 
-// ------------------------------------------------------------------ gain schedule (issue 7)
+// ------------------------------------------------------------------ gain schedule
 // What it guards: the blend follows the minimum-jerk profile exactly and ends on the phase's
 // values; a switch in the middle of a blend does not jump; a group blended to 0 stops driving
 // its joints (the legs stay exactly where they are while their targets wander) and a group at 1

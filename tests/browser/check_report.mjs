@@ -1,4 +1,4 @@
-// The report page in headless Chromium (issue 6). What it guards:
+// The report page in headless Chromium. What it guards:
 //  - the 3D view draws (non-blank pixels) and moves with the frame slider (pixels change);
 //  - the joint plots list every joint of the CSV the same run wrote, in order;
 //  - the summary on the page equals the summary the command printed (link errors, mean,

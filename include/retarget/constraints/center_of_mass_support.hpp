@@ -1,6 +1,6 @@
 #pragma once
 // CenterOfMassSupport: the ground projection of the robot's centre of mass after the step stays
-// inside the support polygon (DESIGN §2.4), the convex hull of the stance feet's sole corners
+// inside the support polygon (design.md §2.4), the convex hull of the stance feet's sole corners
 // shrunk by a margin. Each edge of the hull, outward normal n and offset d (n·p ≤ d inside),
 // gives one row of the linearised condition n·(c + J_com ν dt) ≤ d − margin:
 //

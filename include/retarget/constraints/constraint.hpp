@@ -1,5 +1,5 @@
 #pragma once
-// What a retargeting constraint is (DESIGN §2.4, G(s) ν ≤ g(s)): a small policy that, once per
+// What a retargeting constraint is (design.md §2.4, G(s) ν ≤ g(s)): a small policy that, once per
 // tick, tightens the QP's variable bounds and fills its own block of general rows. The
 // retargeter owns one instance of each constraint type it is given, resets the bounds to ±∞,
 // then lets each constraint apply itself in order; bounds therefore intersect.

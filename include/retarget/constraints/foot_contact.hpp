@@ -1,6 +1,6 @@
 #pragma once
 // FootContact: feet that bear weight neither slide nor sink, and stay flat; feet in the air
-// never go below the ground (DESIGN §2.4; the ground is the world's z = 0 plane).
+// never go below the ground (design.md §2.4; the ground is the world's z = 0 plane).
 //
 // A stance foot is anchored where it touched down: its sole origin at (x₀, y₀, 0) and its
 // orientation flat with the touchdown yaw. Its sole's 6-D velocity J_sole ν is then held to the

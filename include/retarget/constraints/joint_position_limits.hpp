@@ -1,5 +1,5 @@
 #pragma once
-// JointPositionLimits (DESIGN §2.4): joint position limits stated as velocity bounds for one
+// JointPositionLimits (design.md §2.4): joint position limits stated as velocity bounds for one
 // step, (s_min − s)/dt ≤ ṡ ≤ (s_max − s)/dt, so that s + ṡ dt stays inside the limits. The
 // retargeter keeps s inside the limits at all times (it clamps the initial configuration), so
 // 0 is always within these bounds and they never conflict with velocity limits. `project`

@@ -1,7 +1,7 @@
 #pragma once
 // JointVelocityLimits: |ṡ_i| ≤ v_i. From the URDF's velocity limits, overridable per joint; a
 // joint without a limit (URDF velocity 0 or absent) gets `defaultLimit`. This constraint belongs
-// in every retargeter (DESIGN §6): with orientation-only targets the exact QP solution can
+// in every retargeter (design.md §5): with orientation-only targets the exact QP solution can
 // command hundreds of rad/s near singular postures.
 
 #include <Eigen/Core>

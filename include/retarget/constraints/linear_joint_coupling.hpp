@@ -1,6 +1,6 @@
 #pragma once
 // LinearJointCoupling: user rows on joint positions, A s ≤ b (iCub's shoulder, whose three
-// joints are driven by tendons, is the classic case: DESIGN §6). Stated for the step as
+// joints are driven by tendons, is the classic case: design.md §5). Stated for the step as
 // A (s + ṡ dt) ≤ b, i.e. A ṡ ≤ (b − A s)/dt, so the integrated posture satisfies the rows.
 // When the current posture already violates a row (a posture set by hand), the QP may be
 // infeasible; the ActiveSet backend then returns the bounds-only optimum and the retargeter

@@ -1,5 +1,5 @@
 #pragma once
-// MinimumJerk: the controller-side smoothing of joint references (DESIGN §2.5), with spike
+// MinimumJerk: the controller-side smoothing of joint references (design.md §2.5), with spike
 // rejection.
 //
 // Each joint follows its reference through the receding-horizon minimum-jerk law: at every

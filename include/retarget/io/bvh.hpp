@@ -169,7 +169,8 @@ inline void parseBvhJoint(BvhTokens& t, std::vector<BvhJoint>& joints, int paren
   }
 }
 
-/// Canonical names of the three CMU conventions (PROVENANCE of ../shared/data, §2.2).
+/// Canonical names of the three CMU conventions (the MotionBuilder-, 3dsMax- and DAZ-friendly
+/// exports of the CMU database, which name the same bones differently).
 inline std::map<std::string, std::string> bvhProfile(const std::vector<BvhJoint>& joints,
                                                      std::string& convention) {
   auto has = [&](const char* name) {

@@ -386,7 +386,7 @@ inline MappingFile loadMapping(const std::string& path) {
 
 /// The link map for one robot and one motion: segment names resolved against the motion, robot
 /// links checked against the model, and the rotations the file leaves out found by calibration
-/// (DESIGN §2.2): Hi_R_Ri = (I_R_Hi)ᵀ · I_R_Ri in the calibration pose, the human orientation
+/// (design.md §2.2): Hi_R_Ri = (I_R_Hi)ᵀ · I_R_Ri in the calibration pose, the human orientation
 /// averaged over the calibration window, the robot in the file's calibration joint values with
 /// its base at the identity. Errors name the mapping file and line.
 inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const Motion& motion) {

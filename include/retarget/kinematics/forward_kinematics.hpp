@@ -18,7 +18,7 @@ inline double jointPosition(const Body& body, const Eigen::Ref<const Eigen::Vect
 
 /// What forwardKinematics computes: the bodies' world poses, or their world rotations only
 /// (and the joint axes, in both), which is all that orientation targets and joint-space
-/// constraints read; the positions then keep their last values. (iCub: −13 % without them.)
+/// constraints read; the positions then keep their last values (a pass with fewer products).
 enum class KinematicsScope { Poses, Rotations };
 
 /// World poses of all bodies and world joint axes. `world_M_base` is the base pose (for a fixed
@@ -28,8 +28,8 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
                               const Eigen::Ref<const Eigen::VectorXd>& s) {
   constexpr bool positions = scope == KinematicsScope::Poses;
   data.oMb[0] = world_M_base;
-  // Every joint's sine and cosine first, in one vectorised pass (libm, one call per joint, was
-  // 40 % of this function on iCub).
+  // Every joint's sine and cosine first, in one vectorised pass (libm, one call per joint, cannot
+  // be vectorised).
   const int bodies = model.bodyCount();
   double* angle = data.jointAngle.data();
   for (int b = 1; b < bodies; ++b) angle[b] = jointPosition(model.body(b), s);
@@ -57,8 +57,7 @@ inline void forwardKinematics(const Model& model, Data& data, const Pose& world_
       continue;
     }
     // Products into named matrices (noalias): Eigen's aliasing-safe temporaries were written and
-    // read back in pieces of different widths, which stalls the loads that forward the stores
-    // (iCub's forward kinematics: −9 % measured).
+    // read back in pieces of different widths, which stalls the loads that forward the stores.
     Matrix3 R0;
     if (body.originTranslationOnly)
       R0 = parent.R;

@@ -1,6 +1,6 @@
 #pragma once
 // Rotation-error maps E(R*, R) ∈ R³, world-aligned, zero exactly when R = R*. The retargeting
-// law V + K E = 0 (DESIGN §2.3) drives E to zero; the three maps agree to first order near the
+// law V + K E = 0 (design.md §2.3) drives E to zero; the three maps agree to first order near the
 // identity (E ≈ θ·axis of R* Rᵀ) and differ far from it:
 //   SkewVee          vee(sk(R* Rᵀ)), the source paper's choice; |E| = sin θ, so it stops pulling
 //                    at θ = π (a wrong heading at start is never corrected).
@@ -48,8 +48,8 @@ struct LogMap {
   /// log(R* Rᵀ). Below a quarter turn (cos θ > 0), from the skew part alone: vee(sk(R* Rᵀ)) =
   /// sin θ · u, so E = (θ / sin θ) · vee(sk) with θ = asin(sin θ); up to sin θ = 0.1 (5.7°, most
   /// links of a tracked posture) the ratio asin(x)/x is its series, exact to round-off, and no
-  /// atan2 or square root is taken (the 15 log maps of a tick were 20 % of an iCub step through
-  /// the quaternion). From there, atan2; from a quarter turn on, the quaternion, accurate up to π.
+  /// atan2 or square root is taken (the log maps of a tick are a visible share of a step through
+  /// the quaternion: CHANGELOG.md). From there, atan2; from a quarter turn on, the quaternion, accurate up to π.
   static Vector3 error(const Matrix3& desired, const Matrix3& current) {
     const Matrix3 m = desired * current.transpose();
     const double cosine = 0.5 * (m.trace() - 1.0);

@@ -1,7 +1,7 @@
 #pragma once
 // sinCos: the sines and cosines of an array of angles in one pass that the compiler vectorises,
-// where a libm call per angle cannot be: forward kinematics needs one pair per joint, and with
-// libm the 32 calls of iCub's were 40 % of it (docs/performance.md).
+// where a libm call per angle cannot be: forward kinematics needs one pair per joint, and a libm
+// call per joint was a large share of it (CHANGELOG.md).
 
 #include <cmath>
 

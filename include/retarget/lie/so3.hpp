@@ -1,6 +1,6 @@
 #pragma once
 // SO(3) toolbox: hat/vee, the skew part sk, the exponential and logarithm maps, quaternion
-// conversions and a geodesic angle. Conventions (DESIGN §2): a rotation A_R_B maps coordinates
+// conversions and a geodesic angle. Conventions (design.md §2): a rotation A_R_B maps coordinates
 // in B to A; sk(A) = (A − Aᵀ)/2; vee(hat(w)) = w.
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 #pragma once
-// The workspace the kinematics algorithms write (DESIGN §3, Model/Data split): sized once from
+// The workspace the kinematics algorithms write (design.md §3, Model/Data split): sized once from
 // a Model, then reused every tick without allocation.
 
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// The immutable robot model (DESIGN §3): a kinematic tree of rigid bodies in topological order
+// The immutable robot model (design.md §3): a kinematic tree of rigid bodies in topological order
 // (a parent's index is below its children's), one moving joint per body, and every URDF link
 // kept as a named frame on the body it is rigidly attached to. Fixed joints are merged away, so
 // kinematics walks only moving joints, yet `l_sole` or a sensor frame stays addressable.

@@ -272,7 +272,7 @@ class TreeActiveSet {
   /// adds and a division per link of a chain), so the bodies are taken by height, leaves first:
   /// the bodies of one height are independent, and consecutive in the instruction stream, where
   /// the processor overlaps them. Taken along each chain in turn, a tree of arms and legs ran at
-  /// that latency per body, the other chains waiting (2.3 k cycles for iCub's 33 bodies).
+  /// that latency per body, the other chains waiting.
   bool solveSubproblem(const TreeQpProblem& p) {
     accumulated_.setZero();
     for (const int b : upOrder_) {
@@ -303,8 +303,7 @@ class TreeActiveSet {
 
   /// Body b's joint eliminated from its quadratic (W_b I plus its children's, accumulated_):
   /// node_[b] for the pass down, and out = (P, q), b's quadratic seen from its parent. Inlined
-  /// (an attribute other compilers ignore): called out of line, out went through memory, +7 %
-  /// on the step.
+  /// (an attribute other compilers ignore): called out of line, `out` went through memory.
   [[gnu::always_inline]] bool eliminate(const TreeQpProblem& p, int b, double* out) {
     const double w = p.weight[b];
     const double* in = accumulated_.col(b).data();

@@ -1,6 +1,6 @@
 #pragma once
 // The retargeting step's QP when every constraint is a bound, stated on the kinematic tree
-// instead of as a dense H (DESIGN §3: "exploit the tree"):
+// instead of as a dense H (design.md §3: "exploit the tree"):
 //
 //   minimise  Σ_b (½ W_b ‖ω_b‖² − Y_bᵀ ω_b)  +  Σ_i (½ d_i x_i² + c_i x_i)
 //   subject to  lower ≤ x ≤ upper,

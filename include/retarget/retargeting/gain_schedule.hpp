@@ -1,6 +1,6 @@
 #pragma once
 // GainSchedule: per-phase weights of link groups, blended by a minimum-jerk profile when the
-// host switches phase (DESIGN §2.5). E.g. standing: the whole body is retargeted; walking: the
+// host switches phase (design.md §2.5). E.g. standing: the whole body is retargeted; walking: the
 // upper body only, the legs left to the walking controller (their weight blended to 0, so the
 // step stops driving them, without a jump in what it asks of the other links).
 //

@@ -1,7 +1,7 @@
 #pragma once
 // One sample of the human: per segment, world orientation I_R_H, world angular velocity I_ω_H
 // and world position. Segment i is whatever the link map calls segment i (the motion readers
-// use the 23 Xsens segment names; DESIGN §1). This is the one in-memory type every motion
+// use the 23 Xsens segment names; design.md §1). This is the one in-memory type every motion
 // source produces and the retargeter consumes.
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 #pragma once
-// The link map (DESIGN §2.1): which robot link follows which human segment, through which
+// The link map (design.md §2.1): which robot link follows which human segment, through which
 // constant rotation Hi_R_Ri, with which weight and gain. The desired orientation of robot link
 // i is I_R*_Ri = I_R_Hi · Hi_R_Ri; its desired angular velocity is I_ω_Hi unchanged.
 
