@@ -5,8 +5,8 @@
 
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
-#include "retarget/offline/retarget_motion.hpp"
 #include "retarget/model/urdf.hpp"
+#include "retarget/offline/retarget_motion.hpp"
 #include "support.hpp"
 
 namespace retarget::bench {

@@ -49,7 +49,8 @@ struct LogMap {
   /// sin θ · u, so E = (θ / sin θ) · vee(sk) with θ = asin(sin θ); up to sin θ = 0.1 (5.7°, most
   /// links of a tracked posture) the ratio asin(x)/x is its series, exact to round-off, and no
   /// atan2 or square root is taken (the log maps of a tick are a visible share of a step through
-  /// the quaternion: CHANGELOG.md). From there, atan2; from a quarter turn on, the quaternion, accurate up to π.
+  /// the quaternion: CHANGELOG.md). From there, atan2; from a quarter turn on, the quaternion,
+  /// accurate up to π.
   static Vector3 error(const Matrix3& desired, const Matrix3& current) {
     const Matrix3 m = desired * current.transpose();
     const double cosine = 0.5 * (m.trace() - 1.0);
