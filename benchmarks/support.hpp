@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "../tests/support.hpp"
 #include "retarget/lie/random.hpp"
 #include "retarget/model/model.hpp"
 #include "retarget/retargeting/human_frame.hpp"
@@ -25,38 +26,38 @@ struct Robot {
   std::vector<std::string> mappedLinks;
 };
 
-/// Shipped robots always; shared ones when ../shared/data is present.
+/// The links a whole-body map uses on each robot (the links of its mapping file in configs/).
+inline std::vector<std::string> mappedLinksOf(const std::string& robot) {
+  if (robot == "humanoid" || robot == "icub")
+    return {"root_link",   "chest",       "head",        "l_upper_arm", "r_upper_arm",
+            "l_forearm",   "r_forearm",   "l_hand",      "r_hand",      "l_upper_leg",
+            "r_upper_leg", "l_lower_leg", "r_lower_leg", "l_foot",      "r_foot"};
+  if (robot == "nao")
+    return {"torso",   "Head",   "LBicep", "RBicep", "LForeArm", "RForeArm", "l_wrist",
+            "r_wrist", "LThigh", "RThigh", "LTibia", "RTibia",   "l_ankle",  "r_ankle"};
+  if (robot == "atlas")
+    return {"pelvis", "utorso", "head",   "l_clav", "r_clav", "l_uarm",
+            "r_uarm", "l_larm", "r_larm", "l_hand", "r_hand", "l_uleg",
+            "r_uleg", "l_lleg", "r_lleg", "l_foot", "r_foot"};
+  if (robot == "baxter")
+    return {"head",
+            "left_upper_shoulder",
+            "right_upper_shoulder",
+            "left_upper_elbow",
+            "right_upper_elbow",
+            "left_lower_forearm",
+            "right_lower_forearm",
+            "left_hand",
+            "right_hand"};
+  return mvnSegmentNames();  // the human models: a link per Xsens segment
+}
+
+/// The tests' robots (tests/support.hpp: shipped always, shared ones when the data is present)
+/// but the 48-DoF human, each with its mapped links.
 inline std::vector<Robot> robots() {
-  const std::filesystem::path src = RETARGET_SOURCE_DIR, shared = RETARGET_SHARED_DATA;
-  const std::vector<std::string> icubStyle = {
-      "root_link",   "chest",       "head",        "l_upper_arm", "r_upper_arm",
-      "l_forearm",   "r_forearm",   "l_hand",      "r_hand",      "l_upper_leg",
-      "r_upper_leg", "l_lower_leg", "r_lower_leg", "l_foot",      "r_foot"};
-  std::vector<Robot> out = {
-      {"humanoid", src / "models/retarget_humanoid.urdf", Base::Floating, icubStyle},
-      {"human", src / "models/retarget_human.urdf", Base::Floating, mvnSegmentNames()}};
-  if (!std::filesystem::is_directory(shared / "robots")) return out;
-  const auto r = shared / "robots";
-  out.push_back({"icub", r / "icub/iCubGazeboV2_5.urdf", Base::Floating, icubStyle});
-  out.push_back({"nao",
-                 r / "nao/nao_V50.urdf",
-                 Base::Floating,
-                 {"torso", "Head", "LBicep", "RBicep", "LForeArm", "RForeArm", "l_wrist", "r_wrist",
-                  "LThigh", "RThigh", "LTibia", "RTibia", "l_ankle", "r_ankle"}});
-  out.push_back(
-      {"atlas",
-       r / "atlas/atlas_convex_hull.urdf",
-       Base::Floating,
-       {"pelvis", "utorso", "head", "l_clav", "r_clav", "l_uarm", "r_uarm", "l_larm", "r_larm",
-        "l_hand", "r_hand", "l_uleg", "r_uleg", "l_lleg", "r_lleg", "l_foot", "r_foot"}});
-  out.push_back({"baxter",
-                 r / "baxter/baxter.urdf",
-                 Base::Fixed,
-                 {"head", "left_upper_shoulder", "right_upper_shoulder", "left_upper_elbow",
-                  "right_upper_elbow", "left_lower_forearm", "right_lower_forearm", "left_hand",
-                  "right_hand"}});
-  out.push_back(
-      {"human66", r / "human/humanSubject01_66dof.urdf", Base::Floating, mvnSegmentNames()});
+  std::vector<Robot> out;
+  for (const test::RobotFile& r : test::allRobots())
+    if (r.name != "human48") out.push_back({r.name, r.path, r.base, mappedLinksOf(r.name)});
   return out;
 }
 

@@ -8,6 +8,7 @@
 //  - no stance foot: the rows are inactive; one foot: the hull is that sole;
 //  - the step with the constraint allocates nothing.
 
+#include <rapidcheck/catch.h>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <random>
@@ -173,11 +174,13 @@ TEST_CASE("Centre of mass support: stance changes, bad feet, no allocation", "[b
   std::vector<HumanFrame> frames;
   for (int k = 0; k < 50; ++k) frames.push_back(leaning(model, map, 0.02 * k));
   test::AllocationCounter counter;
+  int ok = 0;  // a step that fails early allocates nothing and would prove nothing
   for (const HumanFrame& f : frames) {
     rt.setTargets(f);
-    rt.step(0.01);
+    ok += rt.step(0.01) == Status::Ok;
   }
   CHECK(counter.count() == 0);
+  CHECK(ok == static_cast<int>(frames.size()));
 }
 
 // ------------------------------------------------------------------ foot contact
@@ -319,11 +322,13 @@ TEST_CASE("Foot contact: a swing foot does not sink; touchdown flattens it", "[b
   std::vector<HumanFrame> frames;
   for (int k = 0; k < 50; ++k) frames.push_back(wander.next(0.5));
   test::AllocationCounter counter;
+  int ok = 0;  // a step that fails early allocates nothing and would prove nothing
   for (const HumanFrame& f : frames) {
     rt.setTargets(f);
-    rt.step(0.01);
+    ok += rt.step(0.01) == Status::Ok;
   }
   CHECK(counter.count() == 0);
+  CHECK(ok == static_cast<int>(frames.size()));
 }
 
 // Guards the relaxation of equality rows: a foot put down in the air while the legs cannot
@@ -724,4 +729,57 @@ TEST_CASE("Offline loop: balance on CMU clips onto iCub and Atlas", "[balance][d
       CHECK(off.worstPenetration > 1e-3);
     }
   }
+}
+
+// ------------------------------------------------------------------ the support polygon's hull
+// What it guards: convexHull and insideHull, which CenterOfMassSupport and the offline figures
+// share, against brute force that shares nothing with them: a point lies in the convex hull of
+// a plane set exactly when it lies in some triangle of three of its points (Carathéodory), and
+// on integer coordinates the triangle test is exact. Also the hull's own shape: its vertices
+// are input points, strictly convex and counter-clockwise, and every input point is inside.
+TEST_CASE("Support polygon: convexHull and insideHull against brute force", "[balance]") {
+  rc::prop("random point sets and queries on an integer grid", [] {
+    const int n = *rc::gen::inRange(1, 17);
+    const auto coordinate = rc::gen::inRange(-20, 21);
+    std::vector<Eigen::Vector2d> points(static_cast<std::size_t>(n));
+    for (Eigen::Vector2d& p : points) p = Eigen::Vector2d(*coordinate, *coordinate);
+    const std::vector<Eigen::Vector2d> input = points;
+    std::vector<Eigen::Vector2d> hull(static_cast<std::size_t>(n) + 1);
+    const int size = convexHull(points.data(), n, hull.data());
+    RC_ASSERT(size <= n);
+    const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
+                          const Eigen::Vector2d& b) {  // exact on these integers
+      return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+    };
+    const auto inSomeTriangle = [&](const Eigen::Vector2d& q) {
+      for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j)
+          for (int k = j + 1; k < n; ++k) {
+            const Eigen::Vector2d &a = input[i], &b = input[j], &c = input[k];
+            const double area = cross(a, b, c);
+            if (area == 0.0) continue;  // a degenerate triangle covers no area
+            const double s = area > 0 ? 1.0 : -1.0;
+            if (s * cross(a, b, q) >= 0 && s * cross(b, c, q) >= 0 && s * cross(c, a, q) >= 0)
+              return true;
+          }
+      return false;
+    };
+    bool anyArea = false;
+    for (int i = 0; i < n && !anyArea; ++i)
+      for (int j = i + 1; j < n && !anyArea; ++j)
+        for (int k = j + 1; k < n && !anyArea; ++k)
+          anyArea = cross(input[i], input[j], input[k]) != 0.0;
+    RC_ASSERT((size >= 3) == anyArea);  // a hull exactly when the points span an area
+    for (int v = 0; v < size; ++v) {
+      RC_ASSERT(std::find(input.begin(), input.end(), hull[v]) != input.end());
+      if (size >= 3)  // (collinear points give a segment, which no test counts as support)
+        RC_ASSERT(cross(hull[v], hull[(v + 1) % size], hull[(v + 2) % size]) > 0.0);
+    }
+    if (size >= 3)
+      for (const Eigen::Vector2d& p : input) RC_ASSERT(insideHull(hull.data(), size, p));
+    for (int query = 0; query < 20; ++query) {
+      const Eigen::Vector2d q(*rc::gen::inRange(-22, 23), *rc::gen::inRange(-22, 23));
+      RC_ASSERT(insideHull(hull.data(), size, q) == inSomeTriangle(q));
+    }
+  });
 }

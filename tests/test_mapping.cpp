@@ -8,6 +8,7 @@
 
 #include <catch2/catch.hpp>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "retarget/generators/human.hpp"
@@ -448,12 +449,23 @@ TEST_CASE("Robots from CMU clips, --converge: each link within 0.5° of its fram
 TEST_CASE("Robots from CMU clips, one step per frame: against the static optimum", "[mapping]") {
   // The default stream (one step per frame, within the velocity limits) against the same
   // optimum, with the URDF's velocity limits and with them lifted to 100 rad/s (docs/io.md has
-  // the figures: where only the first is far, the robot is slower than the person). Asserted
-  // where it holds (iCub on 13_26 and 02_01); the rest is printed.
+  // the figures: where only the first is far, the robot is slower than the person). Every
+  // frame within 0.5° where that holds (iCub on 13_26 and 02_01), and the measured count of
+  // frames within elsewhere.
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: skipping the robots");
     return;
   }
+  // (config clip) → frames within 0.5°: with the URDF's velocity limits, and lifted.
+  const std::map<std::string, std::pair<int, int>> expectedWithin = {
+      {"icub.yaml 13_26.bvh", {11, 11}},      {"icub.yaml 02_01.bvh", {6, 6}},
+      {"icub.yaml 10_02_daz.bvh", {9, 11}},   {"icub.yaml 131_03.bvh", {6, 9}},
+      {"nao.yaml 13_26.bvh", {8, 9}},         {"nao.yaml 02_01.bvh", {3, 3}},
+      {"nao.yaml 10_02_daz.bvh", {6, 8}},     {"nao.yaml 131_03.bvh", {2, 2}},
+      {"atlas.yaml 13_26.bvh", {8, 8}},       {"atlas.yaml 02_01.bvh", {5, 5}},
+      {"atlas.yaml 10_02_daz.bvh", {9, 9}},   {"atlas.yaml 131_03.bvh", {5, 8}},
+      {"baxter.yaml 13_26.bvh", {0, 11}},     {"baxter.yaml 02_01.bvh", {0, 5}},
+      {"baxter.yaml 10_02_daz.bvh", {3, 11}}, {"baxter.yaml 131_03.bvh", {1, 3}}};
   for (const auto& [config, file, robot] : loadSharedRobotMappings()) {
     for (const char* clip : {"13_26.bvh", "02_01.bvh", "10_02_daz.bvh", "131_03.bvh"}) {
       const Motion motion = cmuClip(clip);
@@ -464,9 +476,18 @@ TEST_CASE("Robots from CMU clips, one step per frame: against the static optimum
           "%-12s %-14s one step per frame: %d/%d frames within 0.5 deg (velocity limits "
           "lifted: %d/%d)\n",
           config.c_str(), clip, limited.within, limited.sampled, lifted.within, lifted.sampled);
-      const bool asserted = config == "icub.yaml" &&
-                            (std::string(clip) == "13_26.bvh" || std::string(clip) == "02_01.bvh");
-      if (asserted) CHECK(limited.within == limited.sampled);
+      // Every cell asserted against its measured value (2026-12-17), one sampled frame of
+      // allowance for another compiler's round-off: a regression of the fit on any robot shows.
+      // Lifting the velocity limits never fits worse.
+      const auto measured = expectedWithin.find(config + " " + clip);
+      REQUIRE(measured != expectedWithin.end());
+      CAPTURE(config, clip, limited.within, lifted.within);
+      CHECK(limited.within >= measured->second.first - 1);
+      CHECK(lifted.within >= measured->second.second - 1);
+      CHECK(lifted.within >= limited.within);
+      if (config == "icub.yaml" &&
+          (std::string(clip) == "13_26.bvh" || std::string(clip) == "02_01.bvh"))
+        CHECK(limited.within == limited.sampled);
     }
   }
 }

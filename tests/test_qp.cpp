@@ -486,7 +486,7 @@ TEST_CASE("TreeActiveSet: equals brute-force enumeration for n ≤ 7", "[qp][tre
   rc::prop("small random trees", [] {
     auto rng = rngFromRapidCheck();
     TreeQpProblem p = test::randomTreeQp(1 + int(uniformUnit(rng) * 5), rng);
-    if (p.variables() > 7 || p.variables() == 0) return;
+    RC_PRE(p.variables() <= 7 && p.variables() > 0);  // discarded, not counted as passed
     const QpProblem d = p.toDense();
     TreeActiveSet tree(p);
     QpSolution s(p.variables(), 0, 0);
@@ -598,16 +598,48 @@ TEST_CASE("QP solves allocate nothing", "[qp][allocation]") {
   QpSolution ts(tp.variables(), 0, 0);
   tree.solve(tp, ts);
   std::size_t count = 0;
+  int optimal = 0;  // a solve that fails early allocates nothing and would prove nothing
   {
     const test::AllocationCounter counter;
     for (int tick = 0; tick < 20; ++tick) {
       p.g[tick % 38] += 0.1;
-      as.solve(p, s);
-      dls.solve(p, s);
+      optimal += as.solve(p, s) == QpStatus::Optimal;
+      optimal += dls.solve(p, s) == QpStatus::Optimal;
       tp.target(tick % 3, tick) += 1.0;
-      tree.solve(tp, ts);
+      optimal += tree.solve(tp, ts) == QpStatus::Optimal;
     }
     count = counter.count();
   }
   CHECK(count == 0);
+  CHECK(optimal == 60);
+}
+
+TEST_CASE("Solvers refuse a problem or solution of other sizes than reserved", "[qp]") {
+  // Guards sizing as set-up work: solve() is noexcept and allocates nothing, so a problem or a
+  // solution of another size must be refused (InvalidProblem) rather than resized in the solve
+  // (an allocation that could throw inside noexcept); the reserved size still solves after it.
+  std::mt19937_64 rng(5);
+  const QpProblem good = test::randomQp({3}, rng);
+  ActiveSet dense(3);
+  QpSolution s(3, 0, 0);
+  REQUIRE(dense.solve(good, s) == QpStatus::Optimal);
+  const QpProblem larger = test::randomQp({4}, rng);
+  CHECK(dense.solve(larger, s) == QpStatus::InvalidProblem);
+  QpSolution small(2, 0, 0);
+  CHECK(dense.solve(good, small) == QpStatus::InvalidProblem);
+  CHECK(small.x.size() == 2);  // untouched, not resized
+  QpProblem withRows(3, 1, 0);
+  withRows.H = good.H;
+  CHECK(dense.solve(withRows, s) == QpStatus::InvalidProblem);
+  CHECK(dense.solve(good, s) == QpStatus::Optimal);
+
+  const TreeQpProblem tree = test::randomTreeQp(8, rng), other = test::randomTreeQp(9, rng);
+  TreeActiveSet onTree(tree);
+  QpSolution t(tree.variables(), 0, 0);
+  REQUIRE(onTree.solve(tree, t) == QpStatus::Optimal);
+  CHECK(onTree.solve(other, t) == QpStatus::InvalidProblem);
+  QpSolution wrong(tree.variables() + 1, 0, 0);
+  CHECK(onTree.solve(tree, wrong) == QpStatus::InvalidProblem);
+  CHECK(wrong.x.size() == tree.variables() + 1);
+  CHECK(onTree.solve(tree, t) == QpStatus::Optimal);
 }

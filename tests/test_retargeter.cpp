@@ -37,11 +37,12 @@ struct Tracking {
 };
 
 template <class ErrorMap>
-Tracking selfRetarget(const Model& model, double rate, double seconds, std::uint64_t seed) {
+Tracking selfRetarget(const Model& model, double rate, double seconds, std::uint64_t seed,
+                      const RetargeterOptions& options = {}) {
   const LinkMap map = test::selfMap(model);
   const test::SmoothMotion motion(model, seed);
-  Retargeter<ErrorMap, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits> rt(model,
-                                                                                            map);
+  Retargeter<ErrorMap, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits> rt(
+      model, map, options);
   rt.initialize(test::selfFrame(model, motion, map, 0.0));
   const double dt = 1.0 / rate;
   Tracking out;
@@ -86,13 +87,30 @@ TEST_CASE("Self-retargeting recovers the joint trajectory on every robot, all er
         robot.name.c_str(), log.rms, log.max, skew.rms, skew.max, quat.rms, quat.max);
     CAPTURE(robot.name, log.rms, log.max, skew.rms, skew.max, quat.rms, quat.max);
     CAPTURE(log.worstJoint < 0 ? "" : model.variable(log.worstJoint).name);
-    CHECK(log.rms < 0.05);
-    CHECK(log.max < 0.5);
-    CHECK(skew.rms < 0.05);
-    CHECK(skew.max < 0.5);
-    CHECK(quat.rms < 0.05);
-    CHECK(quat.max < 0.5);
+    // Measured: rms 1.8e-4 to 7.1e-4°, max 8.7e-4 to 5.3e-3° over these robots and maps.
+    CHECK(log.rms < 2.5e-3);
+    CHECK(log.max < 0.02);
+    CHECK(skew.rms < 2.5e-3);
+    CHECK(skew.max < 0.02);
+    CHECK(quat.rms < 2.5e-3);
+    CHECK(quat.max < 0.02);
   }
+}
+
+TEST_CASE("End-of-step targets track far closer than the textbook timing", "[retargeter]") {
+  // Guards the feed-forward's timing (TargetTiming::EndOfStep, y = K E + (1 − K dt) ω*): a
+  // regression to the textbook form (StartOfStep: error and feed-forward both at the start,
+  // explicit Euler) must show. Measured on the shipped humanoid at 100 Hz: rms 6.8e-4° at the
+  // end of the step, 0.19° with the textbook timing (277 times more).
+  const Model model =
+      loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
+  RetargeterOptions textbook;
+  textbook.timing = TargetTiming::StartOfStep;
+  const Tracking end = selfRetarget<LogMap>(model, 100.0, 3.0, 11);
+  const Tracking start = selfRetarget<LogMap>(model, 100.0, 3.0, 11, textbook);
+  CAPTURE(end.rms, start.rms);
+  CHECK(start.rms > 50.0 * end.rms);
+  CHECK(end.rms < 2.5e-3);
 }
 
 namespace {
@@ -439,7 +457,10 @@ TEST_CASE("Fixed base: the human's heading is turned onto the robot's", "[retarg
   Retargeter<SkewVee, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits> aligned(
       model, withHeading);
   aligned.initialize(frame);
-  CHECK(angleBetween(aligned.headingAlignment(), turn.transpose()) < 0.3);
+  CHECK(angleBetween(aligned.headingAlignment(), turn.transpose()) < 1e-9);  // measured: 0
+  // Without a heading link (a fixed base's root carries no mapped link) nothing is turned.
+  rt.initialize(frame);
+  CHECK(rt.headingAlignment() == Matrix3::Identity());
   CHECK(aligned.trackingErrors().maxCoeff() < 1e-6);
 }
 
@@ -598,24 +619,29 @@ TEST_CASE("The step allocates nothing", "[retargeter]") {
   for (int k = 0; k < 200; ++k) frames.push_back(wild.next());
   test::AllocationCounter counter;
   double sum = 0;
+  int solved = 0, settled = 0;  // steps that ran the whole tick (a step that fails early
+                                // allocates nothing and would prove nothing)
   for (const HumanFrame& frame : frames) {
     rt.setTargets(frame);
-    rt.step(0.005);
+    solved += rt.step(0.005) == Status::Ok;
     sum += rt.trackingErrors().sum();
     dls.setTargets(frame);
-    dls.step(0.005);
+    solved += dls.step(0.005) == Status::Ok;
     tree.setTargets(frame);
-    tree.step(0.005);
+    solved += tree.step(0.005) == Status::Ok;
     sum += tree.trackingErrors().sum();
-    rt.step(-1.0);                      // rejected input takes the same no-allocation path
-    if (&frame - frames.data() < 20) {  // settle(): many steps and its backtracking
-      rt.settle(0.005);
-      dls.settle(0.005);
-      tree.settle(0.005);
+    CHECK(rt.step(-1.0) == Status::InvalidTimeStep);  // rejected input: the same, no allocation
+    if (&frame - frames.data() < 20) {                // settle(): many steps and its backtracking
+      settled += rt.settle(0.005) == Status::Ok;
+      settled += dls.settle(0.005) == Status::Ok;
+      settled += tree.settle(0.005) == Status::Ok;
     }
   }
   CHECK(counter.count() == 0);
   CHECK(std::isfinite(sum));
+  CAPTURE(solved, settled);
+  CHECK(solved >= 3 * 200 * 9 / 10);
+  CHECK(settled >= 3 * 20 * 9 / 10);
 }
 
 TEST_CASE("Damped least squares backend tracks a feasible motion", "[retargeter]") {
@@ -920,4 +946,64 @@ TEST_CASE("The design page's error map and constraint work as written", "[retarg
   const Matrix3 R = exp(Vector3(0.3, -0.2, 0.5));
   CHECK(std::abs(HalfAngle::error(R, Matrix3::Identity()).norm() -
                  0.5 * angleBetween(R, Matrix3::Identity())) < 1e-15);
+}
+
+TEST_CASE("JointPositionLimits::setLimits narrows within the model's limits", "[retargeter]") {
+  // Guards the override's meaning: a narrowed range holds in every output of a stream that
+  // pushes past it; a range beyond the model's is cut to the model's (which the output clamp
+  // enforces anyway, so a "widening" that silently did nothing is now explicit); a range
+  // wholly outside the model's is refused, naming the joint, instead of holding every tick.
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const int elbow = model.variableIndex("r_elbow");
+  const JointLimits& l = model.variable(elbow).limits;
+  JointPositionLimits limits(model);
+  limits.setLimits("r_elbow", l.lower - 1.0, l.upper + 1.0);
+  CHECK(limits.lower()[elbow] == l.lower);
+  CHECK(limits.upper()[elbow] == l.upper);
+  CHECK_THROWS_WITH(limits.setLimits("r_elbow", l.upper + 1.0, l.upper + 2.0),
+                    Catch::Contains("'r_elbow'") && Catch::Contains("outside the model's"));
+  const double lo = l.lower + 0.3 * (l.upper - l.lower), hi = l.lower + 0.5 * (l.upper - l.lower);
+  limits.setLimits("r_elbow", lo, hi);
+  Retargeter<LogMap, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits> rt(
+      model, map, {}, limits, JointVelocityLimits(model));
+  const test::SmoothMotion motion(model, 21);
+  rt.initialize(test::selfFrame(model, motion, map, 0.0));
+  double below = 0.0, above = 0.0, reachedLow = 1.0, reachedHigh = 1.0;
+  for (int k = 1; k <= 400; ++k) {
+    rt.setTargets(test::selfFrame(model, motion, map, 0.02 * k));
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    const double s = rt.jointPositions()[elbow];
+    below = std::max(below, lo - s);
+    above = std::max(above, s - hi);
+    reachedLow = std::min(reachedLow, s - lo);
+    reachedHigh = std::min(reachedHigh, hi - s);
+  }
+  CHECK(below <= 0.0);  // exactly within: project() removes the round-off
+  CHECK(above <= 0.0);
+  CHECK((reachedLow < 1e-9 || reachedHigh < 1e-9));  // the stream pressed on the narrowed range
+}
+
+TEST_CASE("A target quaternion and its negative are one target", "[retargeter]") {
+  // Guards q versus −q where quaternions enter the tick: a suit may stream either sign (and
+  // flip between samples); the targets, and so the step, must not see the difference.
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  const test::SmoothMotion motion(model, 17);
+  DefaultRetargeter plus(model, map), minus(model, map);
+  plus.initialize(test::selfFrame(model, motion, map, 0.0));
+  minus.initialize(test::selfFrame(model, motion, map, 0.0));
+  for (int k = 1; k <= 50; ++k) {
+    const HumanFrame frame = test::selfFrame(model, motion, map, 0.01 * k);
+    HumanFrame flipped = frame;
+    for (std::size_t i = k % 2; i < flipped.orientations.size(); i += 2)
+      flipped.orientations[i].coeffs() *= -1.0;  // every other segment, alternating per frame
+    REQUIRE(plus.setTargets(frame) == Status::Ok);
+    REQUIRE(minus.setTargets(flipped) == Status::Ok);
+    for (int i = 0; i < plus.linkCount(); ++i)
+      CHECK((plus.targetOrientation(i) - minus.targetOrientation(i)).cwiseAbs().maxCoeff() < 1e-15);
+    REQUIRE(plus.step(0.01) == Status::Ok);
+    REQUIRE(minus.step(0.01) == Status::Ok);
+    CHECK((plus.jointPositions() - minus.jointPositions()).cwiseAbs().maxCoeff() < 1e-12);
+  }
 }

@@ -6,6 +6,7 @@
 // removes the round-off of s + ṡ dt (at most an ulp past a limit).
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -26,16 +27,26 @@ class JointPositionLimits {
       lower_[i] = model.variable(i).limits.lower;
       upper_[i] = model.variable(i).limits.upper;
     }
+    modelLower_ = lower_;
+    modelUpper_ = upper_;
   }
 
-  /// Narrows (or widens) one joint's limits, e.g. to keep clear of a mechanical stop.
+  /// Narrows one joint's limits, e.g. to keep clear of a mechanical stop. The model's limits
+  /// always hold (the retargeter clamps every output into them): a limit beyond them is taken
+  /// as the model's. Throws naming the joint when lower > upper, either is NaN, or the range
+  /// lies wholly outside the model's (no posture could satisfy both).
   void setLimits(const std::string& joint, double lower, double upper) {
     const int i = joints_.index(joint, "JointPositionLimits");
     if (!(lower <= upper) || std::isnan(lower) || std::isnan(upper))
       throw Error("JointPositionLimits: joint '" + joint + "': lower limit " +
                   std::to_string(lower) + " is not ≤ upper limit " + std::to_string(upper));
-    lower_[i] = lower;
-    upper_[i] = upper;
+    const double lo = std::max(lower, modelLower_[i]), hi = std::min(upper, modelUpper_[i]);
+    if (!(lo <= hi))
+      throw Error("JointPositionLimits: joint '" + joint + "': limits [" + std::to_string(lower) +
+                  ", " + std::to_string(upper) + "] lie outside the model's [" +
+                  std::to_string(modelLower_[i]) + ", " + std::to_string(modelUpper_[i]) + "]");
+    lower_[i] = lo;
+    upper_[i] = hi;
   }
 
   const Eigen::VectorXd& lower() const { return lower_; }
@@ -56,6 +67,7 @@ class JointPositionLimits {
  private:
   JointNames joints_;
   Eigen::VectorXd lower_, upper_;
+  Eigen::VectorXd modelLower_, modelUpper_;
 };
 static_assert(RetargetingConstraint<JointPositionLimits>);
 

@@ -81,9 +81,15 @@ class ActiveSet : private detail::ActiveSetKkt {
     iterations_ = 0;
     starts_ = 0;
     prunes_ = 0;
-    // A problem of another size than reserved re-reserves: that allocates, as set-up work does.
-    if (p.variables() != n_ || p.inequalities() != m_ || p.equalities() != p_)
-      reserve(p.variables(), p.inequalities(), p.equalities());
+    // Sizing is set-up work (reserve), which allocates: a problem or a solution of other sizes
+    // than reserved is refused, untouched, rather than resized inside a noexcept solve.
+    if (p.variables() != n_ || p.inequalities() != m_ || p.equalities() != p_ || p.H.rows() != n_ ||
+        p.H.cols() != n_ || p.g.size() != n_ || p.lower.size() != n_ || p.upper.size() != n_ ||
+        p.A.rows() != m_ || p.A.cols() != n_ || p.b.size() != m_ || p.C.rows() != p_ ||
+        p.C.cols() != n_ || p.d.size() != p_ || !sized(s)) {
+      haveWarm_ = false;
+      return QpStatus::InvalidProblem;
+    }
     if (!inputsFinite(p)) return fail(p, s, QpStatus::NonFiniteInput);
     for (int i = 0; i < n_; ++i)
       if (p.lower[i] > p.upper[i]) return fail(p, s, QpStatus::InvalidBounds);

@@ -66,8 +66,9 @@ class TreeActiveSet {
   /// Forgets the previous active set: the next solve starts cold.
   void resetWarmStart() { haveWarm_ = false; }
 
-  /// Solves p (allocating nothing when its structure is the reserved one; another structure is
-  /// taken as reserve() would, which allocates). The solution's multipliers follow problem.hpp.
+  /// Solves p, allocating nothing. A problem of another structure than reserved, or a solution
+  /// of another size, is refused (QpStatus::InvalidProblem; the solution's x zeroed where its
+  /// size allows): sizing is set-up work (reserve). The solution's multipliers follow problem.hpp.
   QpStatus solve(const TreeQpProblem& p, QpSolution& s) noexcept {
     const QpStatus status = solveImpl(p, s);
     s.status = status;
@@ -135,11 +136,12 @@ class TreeActiveSet {
 
   QpStatus solveImpl(const TreeQpProblem& p, QpSolution& s) noexcept {
     iterations_ = 0;
-    if (!sameStructure(p)) {  // another problem than reserved: set-up work, which allocates
-      if (!p.structureError().empty()) return fail(p, s, QpStatus::InvalidProblem);
-      adopt(p);
+    if (!sameStructure(p) || s.x.size() != n_ || s.boundMultipliers.size() != n_ ||
+        static_cast<int>(s.bounds.size()) != n_) {
+      s.x.setZero();  // whatever its size: nothing is resized here
+      haveWarm_ = false;
+      return QpStatus::InvalidProblem;
     }
-    if (s.x.size() != n_) s.resize(n_, 0, 0);
     if (const QpStatus input = inputStatus(p); input != QpStatus::Optimal) return fail(p, s, input);
     const int maxIterations = options.maxIterations > 0 ? options.maxIterations : 4 * n_ + 20;
     startWorkingSet(p, options.warmStart && haveWarm_);
@@ -453,7 +455,6 @@ class TreeActiveSet {
 
   QpStatus fail(const TreeQpProblem& p, QpSolution& s, QpStatus status) {
     // A defined output for every failure: zero, clamped into the bounds where they are sane.
-    if (s.x.size() != p.variables()) s.resize(p.variables(), 0, 0);
     s.x.setZero();
     if (status != QpStatus::InvalidBounds && status != QpStatus::NonFiniteInput &&
         p.lower.size() == s.x.size() && p.upper.size() == s.x.size())

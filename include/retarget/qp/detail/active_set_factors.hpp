@@ -27,8 +27,8 @@ class ActiveSetFactors {
  public:
   ActiveSetOptions options;
 
-  /// Sizes every buffer (allocates); solve() then allocates nothing for problems of this size.
-  /// (A problem of another size makes solve() re-reserve, which allocates.)
+  /// Sizes every buffer (allocates): set-up work. solve() then allocates nothing, and refuses a
+  /// problem or solution of other sizes (QpStatus::InvalidProblem) rather than resize them.
   void reserve(int variables, int inequalities, int equalities) {
     n_ = variables;
     m_ = inequalities;

@@ -17,6 +17,13 @@ class ActiveSetKkt : public ActiveSetFactors {
  protected:
   /// A sum is finite exactly when every term is finite (NaN and ±∞ propagate), short of
   /// overflow, which is reported too; one vectorised pass per matrix instead of a test per entry.
+  /// The solution has the reserved sizes (writeSolution then allocates nothing).
+  bool sized(const QpSolution& s) const {
+    return s.x.size() == n_ && s.boundMultipliers.size() == n_ &&
+           s.inequalityMultipliers.size() == m_ && s.equalityMultipliers.size() == p_ &&
+           static_cast<int>(s.bounds.size()) == n_ && static_cast<int>(s.activeRows.size()) == m_;
+  }
+
   static bool finiteSum(const Eigen::MatrixXd& m) { return std::isfinite(m.sum()); }
   static bool finiteSum(const Eigen::VectorXd& v) { return std::isfinite(v.sum()); }
 
