@@ -637,6 +637,11 @@ TEST_CASE("The step allocates nothing", "[retargeter]") {
       settled += tree.settle(0.005) == Status::Ok;
     }
   }
+  // restart(): the way out of a trap while streaming, so the same no-allocation path.
+  const std::size_t beforeRestart = counter.count();
+  CHECK(tree.restart(frames.back()) == Status::Ok);
+  CHECK(rt.restart(frames.back()) == Status::Ok);
+  CHECK(counter.count() == beforeRestart);
   CHECK(counter.count() == 0);
   CHECK(std::isfinite(sum));
   CAPTURE(solved, settled);
