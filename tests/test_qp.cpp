@@ -472,7 +472,24 @@ TEST_CASE("TreeActiveSet: KKT holds and the optimum equals ActiveSet's, cold and
       RC_ASSERT(tree.solve(p, st) == QpStatus::Optimal);
       RC_ASSERT(dense.solve(d, sd) == QpStatus::Optimal);
       RC_ASSERT(kktResiduals(d, st).worst() < 1e-9);
-      RC_ASSERT((st.x - sd.x).cwiseAbs().maxCoeff() < 1e-7 * (1.0 + sd.x.cwiseAbs().maxCoeff()));
+      // The same optimum: the same objective to round-off, and the same point as far as the
+      // conditioning fixes it. With regularisers down to 1e-6 and weights up to 1e3, H's
+      // condition reaches 5e8: along its flattest direction (λ_min) two points whose objectives
+      // agree to round-off ε_f can be sqrt(2 ε_f / λ_min) apart (measured: 2.8e-4 with a
+      // degenerate bound, same objective to 15 digits), so the point is compared within that.
+      const auto objective = [&](const Eigen::VectorXd& x) {
+        return 0.5 * x.dot(d.H * x) + d.g.dot(x);
+      };
+      const double ft = objective(st.x), fd = objective(sd.x);
+      const double roundOff = 1e-12 * (1.0 + std::abs(fd));
+      RC_ASSERT(std::abs(ft - fd) <= roundOff);
+      const double lambdaMin =
+          Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(d.H, Eigen::EigenvaluesOnly)
+              .eigenvalues()
+              .minCoeff();
+      const double flat = std::sqrt(2.0 * roundOff / lambdaMin);
+      RC_ASSERT((st.x - sd.x).cwiseAbs().maxCoeff() <
+                std::max(1e-7 * (1.0 + sd.x.cwiseAbs().maxCoeff()), flat));
       for (int i = 0; i < n; ++i) {
         RC_ASSERT(st.x[i] >= p.lower[i]);
         RC_ASSERT(st.x[i] <= p.upper[i]);
