@@ -704,14 +704,34 @@ TEST_CASE("Offline loop: balance on CMU clips onto iCub and Atlas", "[balance][d
       const Motion motion =
           readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
       const LinkMap map = resolveMapping(file, model, motion);
+      // The deepest sole corner, measured here from each written posture (forward kinematics
+      // of the output, the corners from the mapping file's sizes, not the offline loop's Sole).
+      Data data(model);
+      double deepest = 0.0;
       auto run = [&](bool on) {
         OfflineOptions o;
         o.contacts = o.balance = on;
+        deepest = 0.0;
         return retargetMotion<LogMap>(
             model, file, map, motion, 0.0,
-            [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o);
+            [&](const HumanFrame&, const Pose& base, const Eigen::VectorXd& s) {
+              forwardKinematics(model, data, base, s);
+              for (const MappingFile::Foot& foot : file.feet) {
+                const Pose sole = updateFramePlacement(model, data, model.frameIndex(foot.frame));
+                for (const double x : {-0.5, 0.5})
+                  for (const double y : {-0.5, 0.5}) {
+                    const Vector3 corner =
+                        sole.act(foot.offset + Vector3(x * foot.length, y * foot.width, 0.0));
+                    deepest = std::max(deepest, -corner.z());
+                  }
+              }
+            },
+            o);
       };
-      const RetargetingSummary off = run(false), on = run(true);
+      const RetargetingSummary off = run(false);
+      const double deepestOff = deepest;
+      const RetargetingSummary on = run(true);
+      const double deepestOn = deepest;
       const double inside = 100.0 * on.comInside / std::max(1L, on.supportedFrames);
       std::printf(
           "%s %s: CoM over the soles %.1f%% / %.1f%%, slip %.2f / %.1f mm, deepest corner %.2f "
@@ -723,10 +743,12 @@ TEST_CASE("Offline loop: balance on CMU clips onto iCub and Atlas", "[balance][d
       CHECK(on.supportedFrames > 0);
       CHECK(on.comInside == on.supportedFrames);
       CHECK(on.worstSlip < 2e-3);
-      CHECK(on.worstPenetration < 1e-3);
+      CHECK(deepestOn < 1e-3);  // measured here; the summary must say the same
+      CHECK(std::abs(on.worstPenetration - deepestOn) < 1e-12);
+      CHECK(std::abs(off.worstPenetration - deepestOff) < 1e-12);
       CHECK(off.comInside < off.supportedFrames);
       CHECK(off.worstSlip > 2e-3);
-      CHECK(off.worstPenetration > 1e-3);
+      CHECK(deepestOff > 1e-3);
     }
   }
 }

@@ -103,10 +103,12 @@ class TargetIntake {
   Status setTarget(int link, const Quaternion& I_q_H, const Vector3& I_omega_H,
                    double maxAngularVelocity) noexcept {
     if (link < 0 || link >= linkCount()) return Status::InvalidTarget;
-    const bool valid =
-        isUnitQuaternion(I_q_H, kStreamedQuaternionTolerance) && I_omega_H.allFinite();
-    const Quaternion q =
-        valid ? Quaternion(I_q_H.coeffs() * (1.0 / I_q_H.norm())) : Quaternion::Identity();
+    // The norm once, for the check (isUnitQuaternion's test) and the normalisation.
+    const double norm = I_q_H.norm();
+    const bool valid = std::isfinite(norm) &&
+                       std::abs(norm - 1.0) <= kStreamedQuaternionTolerance &&
+                       I_omega_H.allFinite();
+    const Quaternion q = valid ? Quaternion(I_q_H.coeffs() * (1.0 / norm)) : Quaternion::Identity();
     return store(link, valid, q, I_omega_H, maxAngularVelocity);
   }
 
@@ -227,8 +229,9 @@ class TargetIntake {
     const int seg = turnSegment_;
     if (floatingBase_ || seg < 0 || seg >= frame.segmentCount()) return;
     const Quaternion& q = frame.orientations[seg];
-    if (!isUnitQuaternion(q, kStreamedQuaternionTolerance)) return;
-    const Vector3 x = world_R_human_ * (Quaternion(q.coeffs() / q.norm()) * Vector3::UnitX());
+    const double norm = q.norm();
+    if (!std::isfinite(norm) || std::abs(norm - 1.0) > kStreamedQuaternionTolerance) return;
+    const Vector3 x = world_R_human_ * (Quaternion(q.coeffs() / norm) * Vector3::UnitX());
     if (std::hypot(x.x(), x.y()) < 1e-3) return;
     const Matrix3 turn = axisAngle(Vector3::UnitZ(), turnReferenceYaw_ - std::atan2(x.y(), x.x()));
     setLeft(turn * world_R_human_);
