@@ -681,7 +681,7 @@ TEST_CASE("Offline loop: contacts and balance on the shipped humanoid", "[balanc
                     Catch::Contains("feet"));
 }
 
-// Issue 7's acceptance, on real data: CMU 05_14_daz (a hopping dance), 10_02_daz (a kick) and
+// Balance on real data (docs/balance.md): CMU 05_14_daz (a hopping dance), 10_02_daz (a kick) and
 // 02_01 (a walk) onto iCub and Atlas with contacts and balance on: the CoM projects inside the
 // hull of the feet on the ground on every frame that has one, no foot slips 2 mm within a
 // contact phase, no sole corner goes 1 mm into the ground; with the options off the same runs

@@ -1,5 +1,6 @@
 // Mapping files and the path from files to robot motion. What each test guards:
-//  - the minimal mapping form parses; every malformed form fails naming file and line;
+//  - the minimal mapping form of docs/io.md parses; every malformed form fails naming file and
+//  line;
 //  - resolution against a robot and a motion names the missing link or segment;
 //  - calibration gives H_R_R = (I_R_H)ᵀ I_R_R in the shared pose;
 //  - self-retargeting from files: a robot's own motion written as MVNX (segments = its links),

@@ -25,8 +25,9 @@ class ConstraintRows {
   static constexpr bool kMayWriteRows =
       ((Constraints::needsRows || WritesEqualityRows<Constraints>) || ...);
 
-  /// Lays the constraints' rows out in order; the problem is then sized (rows(), equalities()).
-  void setUp(const std::tuple<Constraints...>& constraints) {
+  /// Lays the constraints' rows out in order over nv variables, and sizes the rows' backup; the
+  /// problem is then sized from rows() and equalities().
+  void setUp(const std::tuple<Constraints...>& constraints, int nv) {
     int k = 0;
     rows_ = equalities_ = 0;
     std::apply(
@@ -36,15 +37,10 @@ class ConstraintRows {
            ...);
         },
         constraints);
-    backup_.A.setZero(rows_, 0);
-    backup_.C.setZero(equalities_, 0);
-    backup_.b.setZero(rows_);
-    backup_.d.setZero(equalities_);
-  }
-  /// The backup of the rows, sized once the problem's nv is known.
-  void reserve(int nv) {
     backup_.A.setZero(rows_, nv);
     backup_.C.setZero(equalities_, nv);
+    backup_.b.setZero(rows_);
+    backup_.d.setZero(equalities_);
   }
 
   /// Whether every constraint still writes the rows laid out by setUp (a foot added later would

@@ -165,8 +165,7 @@ struct RetargeterCore {
     checkOptions(options, where, static_cast<int>(map.segments.size()), model.floatingBase());
     targets.setUp(model, map, where);
     const int nv = model.nv();
-    rows.setUp(constraints);
-    rows.reserve(nv);
+    rows.setUp(constraints, nv);
     QpProblem& problem = qp.dense;
     TreeQpProblem& tree = qp.tree;
     problem.resize(nv, rows.rows(), rows.equalities());
