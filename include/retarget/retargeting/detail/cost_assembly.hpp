@@ -166,9 +166,11 @@ class CostAssembly {
   }
 
   /// W_b = Σ w_i and Y_b = Σ w_i y_i, y_i = K_i E_i + c ω*_i, over the links on each body b
-  /// (the velocity each link asks of its body).
-  static void addLinkTargets(const CostInputs& in, Eigen::VectorXd& W,
-                             Eigen::Matrix3Xd& Y) noexcept {
+  /// (the velocity each link asks of its body). Flattened: left to itself, GCC inlined the error
+  /// map here but called its 3×3 product out of line, once per link, and the step ran 8–13 %
+  /// slower than with the product inlined (CHANGELOG.md, 2026-12-17).
+  [[gnu::flatten]] static void addLinkTargets(const CostInputs& in, Eigen::VectorXd& W,
+                                              Eigen::Matrix3Xd& Y) noexcept {
     W.setZero();
     Y.setZero();
     const double maxGain = 1.0 / in.dt;
