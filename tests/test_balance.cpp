@@ -25,6 +25,7 @@
 #include "retarget/offline/contact_schedule.hpp"
 #include "retarget/offline/retarget_motion.hpp"
 #include "retarget/offline/stance_detector.hpp"
+#include "retarget/quality/ground_support.hpp"
 #include "retarget/retargeting/retargeter.hpp"
 #include "robot_motion.hpp"
 #include "support.hpp"
@@ -773,24 +774,12 @@ TEST_CASE("Support polygon: convexHull and insideHull against brute force", "[ba
                           const Eigen::Vector2d& b) {  // exact on these integers
       return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
     };
+    // The brute force: the quality figures' support test (tested on its own against the
+    // supporting half-planes in test_quality.cpp), a triangle of three points containing q.
     const auto inSomeTriangle = [&](const Eigen::Vector2d& q) {
-      for (int i = 0; i < n; ++i)
-        for (int j = i + 1; j < n; ++j)
-          for (int k = j + 1; k < n; ++k) {
-            const Eigen::Vector2d &a = input[i], &b = input[j], &c = input[k];
-            const double area = cross(a, b, c);
-            if (area == 0.0) continue;  // a degenerate triangle covers no area
-            const double s = area > 0 ? 1.0 : -1.0;
-            if (s * cross(a, b, q) >= 0 && s * cross(b, c, q) >= 0 && s * cross(c, a, q) >= 0)
-              return true;
-          }
-      return false;
+      return insideConvexHullOf(input, q);
     };
-    bool anyArea = false;
-    for (int i = 0; i < n && !anyArea; ++i)
-      for (int j = i + 1; j < n && !anyArea; ++j)
-        for (int k = j + 1; k < n && !anyArea; ++k)
-          anyArea = cross(input[i], input[j], input[k]) != 0.0;
+    const bool anyArea = spansArea(input);
     RC_ASSERT((size >= 3) == anyArea);  // a hull exactly when the points span an area
     for (int v = 0; v < size; ++v) {
       RC_ASSERT(std::find(input.begin(), input.end(), hull[v]) != input.end());

@@ -6,6 +6,7 @@
 // small), the person's segment positions, per-link errors, limit contacts, step times and the
 // summary, the last as the very strings the command prints.
 
+#include <retarget/io/joint_csv.hpp>
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/motion.hpp>
 #include <retarget/kinematics/forward_kinematics.hpp>
@@ -71,9 +72,17 @@ class Json {
     }
     out_ << '"';
   }
+  /// `format` nullptr: the shortest form that reads back as the same double (joint values and
+  /// their limits: a joint on its limit is on it in the page's data too).
   void number(double v, const char* format = "%.6g") {
     if (!std::isfinite(v)) {
       out_ << "null";
+      return;
+    }
+    if (!format) {
+      std::string s;
+      appendShortest(s, v == 0.0 ? 0.0 : v);  // no "-0"
+      out_ << s;
       return;
     }
     char buffer[64];
@@ -146,10 +155,10 @@ inline void writeData(std::ostream& out, const Model& model, const MappingFile& 
     j.string(var.name);
     out << ',';
     key("lower");
-    j.number(var.limits.lower, "%.9g");
+    j.number(var.limits.lower, nullptr);
     out << ',';
     key("upper");
-    j.number(var.limits.upper, "%.9g");
+    j.number(var.limits.upper, nullptr);
     out << '}';
   }
   out << "],";
@@ -280,10 +289,10 @@ inline void writeData(std::ostream& out, const Model& model, const MappingFile& 
   j.numbers(r.time, "%.4f");
   out << ',';
   key("base");
-  j.numbers(r.base, "%.4f");
+  j.numbers(r.base, nullptr);
   out << ',';
   key("joints");
-  j.numbers(r.joints, "%.4f");
+  j.numbers(r.joints, nullptr);
   out << ',';
   key("errors");
   j.numbers(r.errors, "%.2f");

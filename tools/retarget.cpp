@@ -2,12 +2,13 @@
 //   retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
-//                [--max-jump RAD] [--converge]
+//                [--max-jump RAD] [--converge] [--metrics quality.json]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
 
 #include <retarget/io/bvh.hpp>
+#include <retarget/io/joint_csv.hpp>
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/mvnx.hpp>
 #include <retarget/io/mvnx_writer.hpp>
@@ -27,6 +28,7 @@
 
 #include <unistd.h>
 
+#include "quality_output.hpp"
 #include "report.hpp"
 
 using namespace retarget;
@@ -36,7 +38,7 @@ namespace {
 constexpr double kDeg = 180.0 / kPi;
 
 struct RunOptions {
-  std::string robot, map, motion, out, report, errorMap = "log";
+  std::string robot, map, motion, out, report, metrics, errorMap = "log";
   double rate = 0.0;  // 0: one step per input frame
   OfflineOptions offline;
 };
@@ -54,13 +56,9 @@ template <class ErrorMap>
 RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, const LinkMap& map,
                                  const Motion& motion, double rate, std::ostream& csv,
                                  bool progress, report::Recording& recording,
-                                 const OfflineOptions& offline) {
-  // Header: time, the base pose when floating, the joints as in the URDF.
-  csv << "time";
-  if (model.floatingBase()) csv << ",base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz";
-  for (const Variable& v : model.variables()) csv << "," << v.name;
-  csv << "\n";
-  csv.precision(9);
+                                 MotionQuality& quality, const OfflineOptions& offline) {
+  JointCsvWriter writer(csv, model);
+  Eigen::VectorXd written(model.variableCount());
   const std::size_t total = motion.frames.size();
   std::size_t done = 0;
   int lastPercent = -1;
@@ -68,18 +66,21 @@ RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, co
       model, file, map, motion, rate,
       [&](const HumanFrame& frame, const Pose& base, const Eigen::VectorXd& s,
           const Eigen::VectorXd& errors) {
-        csv << frame.time;
+        // What the file holds (clamped joints, the base from its quaternion), for the report
+        // and the quality figures alike.
+        for (int v = 0; v < s.size(); ++v) {
+          const JointLimits& l = model.variable(v).limits;
+          written[v] = std::min(std::max(s[v], l.lower), l.upper);
+        }
+        Quaternion q(base.R);
+        if (q.w() < 0) q.coeffs() = -q.coeffs();
+        writer.write(frame.time, base, written);
+        quality.add(frame.time, Pose{q.normalized().toRotationMatrix(), base.p}, written, frame);
         recording.time.push_back(frame.time);
-        if (model.floatingBase()) {
-          const Quaternion q(base.R);
-          csv << "," << base.p.x() << "," << base.p.y() << "," << base.p.z() << "," << q.w() << ","
-              << q.x() << "," << q.y() << "," << q.z();
+        if (model.floatingBase())
           recording.base.insert(recording.base.end(),
                                 {base.p.x(), base.p.y(), base.p.z(), q.w(), q.x(), q.y(), q.z()});
-        }
-        for (int v = 0; v < s.size(); ++v) csv << "," << s[v];
-        csv << "\n";
-        recording.joints.insert(recording.joints.end(), s.begin(), s.end());
+        recording.joints.insert(recording.joints.end(), written.begin(), written.end());
         for (int i = 0; i < errors.size(); ++i) recording.errors.push_back(errors[i] * kDeg);
         ++done;
         const int percent = int(100 * done / total);
@@ -203,18 +204,22 @@ int run(const RunOptions& options) {
     throw Error("--error-map: expected skewvee, log or quaternion, got '" + o.errorMap + "'");
   RetargetingSummary summary;
   report::Recording recording;
+  std::vector<SoleRectangle> soles;
+  for (const MappingFile::Foot& foot : file.feet)
+    soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
+  MotionQuality quality(model, QualitySetup::from(model, map, soles));
   writeAtomically(o.out, [&](std::ostream& csv) {
     // Carriage-return updates only on a terminal: redirected to a file they are noise.
     const bool progress = motion.frames.size() > 1000 && isatty(fileno(stderr));
     if (o.errorMap == "log")
       summary = retargetToCsv<LogMap>(model, file, map, motion, o.rate, csv, progress, recording,
-                                      o.offline);
+                                      quality, o.offline);
     else if (o.errorMap == "skewvee")
       summary = retargetToCsv<SkewVee>(model, file, map, motion, o.rate, csv, progress, recording,
-                                       o.offline);
+                                       quality, o.offline);
     else
       summary = retargetToCsv<QuaternionError>(model, file, map, motion, o.rate, csv, progress,
-                                               recording, o.offline);
+                                               recording, quality, o.offline);
   });
   const report::SummaryText text = summaryText(model, map, summary);
   printSummary(model, motion, text, o.errorMap);
@@ -248,7 +253,12 @@ int run(const RunOptions& options) {
   if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);
+  tools::printQuality(quality);
   std::printf("  wrote %s\n", o.out.c_str());
+  if (!o.metrics.empty()) {
+    writeAtomically(o.metrics, [&](std::ostream& json) { tools::writeQualityJson(json, quality); });
+    std::printf("  wrote %s\n", o.metrics.c_str());
+  }
   if (!o.report.empty()) {
     try {
       writeAtomically(o.report, [&](std::ostream& page) {
@@ -308,7 +318,7 @@ void usage() {
       "  retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv\n"
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
       "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
-      "               [--max-jump RAD] [--converge]\n"
+      "               [--max-jump RAD] [--converge] [--metrics quality.json]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -342,6 +352,8 @@ int main(int argc, char** argv) {
           o.errorMap = value(i);
         else if (args[i] == "--report")
           o.report = value(i);
+        else if (args[i] == "--metrics")
+          o.metrics = value(i);
         else if (args[i] == "--contacts")
           o.offline.contacts = true;
         else if (args[i] == "--balance")
