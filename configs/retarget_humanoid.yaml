@@ -1,6 +1,6 @@
 # The project's generated humanoid (models/retarget_humanoid.urdf), from Xsens MVN segments.
 # Rotations come from calibration: in MVN's N-pose the person stands with the arms along the
-# body, as the humanoid does at zero.
+# body, as the humanoid does at zero; shoulder roll 1.5708 lifts both arms to a T-pose.
 floating_base: true
 base: {human: Pelvis, robot: root_link}
 links:
@@ -18,7 +18,10 @@ links:
   - {human: LeftUpperLeg, robot: l_upper_leg}
   - {human: LeftLowerLeg, robot: l_lower_leg}
   - {human: LeftFoot, robot: l_foot}
-calibration: {frame: npose}
+calibration:
+  - {frame: npose}
+  - {frame: tpose, joints: {r_shoulder_roll: 1.5708, l_shoulder_roll: 1.5708}}
+  - {frame: identity, joints: {r_shoulder_roll: 1.5708, l_shoulder_roll: 1.5708}}
 # Balance and contacts (retarget run --contacts --balance): the soles, 16 × 8 cm.
 feet:
   left: {frame: l_sole, size: [0.16, 0.08]}

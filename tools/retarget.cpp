@@ -2,7 +2,7 @@
 //   retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
-//                [--max-jump RAD] [--converge] [--metrics quality.json]
+//                [--max-jump RAD] [--converge] [--metrics quality.json] [--no-jump-recovery]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
@@ -145,6 +145,21 @@ void printSummary(const Model& model, const Motion& motion, const report::Summar
                 t.median.c_str(), t.p99.c_str(), t.steps, t.notOk);
 }
 
+/// The calibration posture's departures from the mapping's listed joints.
+void printCalibration(const Model& model, const CalibrationPosture& p) {
+  if (!p.solved) return;
+  std::printf(
+      "  calibration: posture solved from the person's frame (limb directions %.1f deg "
+      "off at the listed joints, %.1f deg solved)",
+      p.worstBefore * kDeg, p.worstAfter * kDeg);
+  int shown = 0;
+  for (int v = 0; v < model.variableCount(); ++v)
+    if (std::abs(p.joints[v] - p.listed[v]) > 0.01)
+      std::printf("%s %s %+.2f rad", shown++ == 0 ? ":" : ",", model.variable(v).name.c_str(),
+                  p.joints[v] - p.listed[v]);
+  std::printf("\n");
+}
+
 /// Frames on a limit per joint, as runs [first, last] (the same test as the summary's count).
 std::vector<std::vector<std::pair<long, long>>> limitRuns(const Model& model,
                                                           const report::Recording& r) {
@@ -199,7 +214,8 @@ int run(const RunOptions& options) {
     throw Error("--max-jump is the smoothing filter's spike rejection: give --smooth too");
   const Model model = loadUrdf(o.robot, file.floatingBase ? Base::Floating : Base::Fixed);
   const Motion motion = loadMotion(o.motion);
-  const LinkMap map = resolveMapping(file, model, motion);
+  CalibrationPosture posture;
+  const LinkMap map = resolveMapping(file, model, motion, &posture);
   if (o.errorMap != "log" && o.errorMap != "skewvee" && o.errorMap != "quaternion")
     throw Error("--error-map: expected skewvee, log or quaternion, got '" + o.errorMap + "'");
   RetargetingSummary summary;
@@ -250,9 +266,21 @@ int run(const RunOptions& options) {
               summary.velocityExceeded > 0 && o.offline.converge
                   ? " (--converge: the closest fit, not what the robot can follow in time)"
                   : "");
+  if (!summary.jumpFrames.empty()) {
+    std::printf(
+        "  jumps: %zu frames where a segment turned more than %.0f deg since the frame "
+        "before; solved afresh on %zu",
+        summary.jumpFrames.size(), o.offline.jumpAngle * kDeg, summary.recoveredFrames.size());
+    for (std::size_t i = 0; i < std::min<std::size_t>(summary.recoveredFrames.size(), 10); ++i)
+      std::printf("%s %ld", i == 0 ? " (frames" : ",", summary.recoveredFrames[i]);
+    std::printf("%s\n", summary.recoveredFrames.empty()       ? ""
+                        : summary.recoveredFrames.size() > 10 ? ", ...)"
+                                                              : ")");
+  }
   if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);
+  printCalibration(model, posture);
   tools::printQuality(quality);
   std::printf("  wrote %s\n", o.out.c_str());
   if (!o.metrics.empty()) {
@@ -319,6 +347,7 @@ void usage() {
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
       "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
       "               [--max-jump RAD] [--converge] [--metrics quality.json]\n"
+      "               [--no-jump-recovery]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -360,6 +389,8 @@ int main(int argc, char** argv) {
           o.offline.balance = true;
         else if (args[i] == "--converge")
           o.offline.converge = true;
+        else if (args[i] == "--no-jump-recovery")
+          o.offline.recoverJumps = false;
         else if (args[i] == "--base-position")
           o.offline.basePosition = true;
         else if (args[i] == "--smooth" || args[i] == "--max-jump") {

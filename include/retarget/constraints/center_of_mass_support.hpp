@@ -71,7 +71,11 @@ class CenterOfMassSupport {
     feet_[static_cast<std::size_t>(foot)].stance = stance;
     return true;
   }
-  bool stance(int foot) const { return feet_[static_cast<std::size_t>(foot)].stance; }
+  /// Whether foot `foot` bears weight; false for an unknown index.
+  bool stance(int foot) const {
+    return foot >= 0 && foot < footCount() && feet_[static_cast<std::size_t>(foot)].stance;
+  }
+  int footCount() const { return static_cast<int>(feet_.size()); }
 
   /// Whether a foot is on the ground without being counted for the support (the CoM stays
   /// within the hull of stance and contact feet); false by default.

@@ -63,7 +63,11 @@ class FootContact {
     f.stance = stance;
     return true;
   }
-  bool stance(int foot) const { return feet_[static_cast<std::size_t>(foot)].stance; }
+  /// Whether foot `foot` is in stance; false for an unknown index.
+  bool stance(int foot) const {
+    return foot >= 0 && foot < footCount() && feet_[static_cast<std::size_t>(foot)].stance;
+  }
+  int footCount() const { return static_cast<int>(feet_.size()); }
 
   /// Drift-correction gain K (1/s, > 0; capped at 1/dt; default 1/dt).
   void setGain(double gain) {

@@ -34,6 +34,10 @@ class MotionMetrics {
     sum_.limitContacts.assign(model.variableCount(), 0);
   }
 
+  /// A fresh solve (a recovered jump) moved the feet: stance phases start again from the next
+  /// frame, so that the jump is not counted as a stance foot's slip.
+  void restartStancePhases() { std::fill(wasStance_.begin(), wasStance_.end(), 0); }
+
   /// Frame k as written: the base pose, the joints s, the link errors (rad), the velocity
   /// limits and the interval since frame k − 1 (unused at k = 0), the feet's stance.
   void observe(std::size_t k, const Pose& base, const Eigen::VectorXd& s,

@@ -5,9 +5,12 @@
 #include <limits>
 #include <vector>
 
+#include "retarget/lie/so3.hpp"
+
 namespace retarget {
 
-/// What the offline loop adds to the plain retargeting (all off by default).
+/// What the offline loop adds to the plain retargeting (all off by default, but the recovery
+/// from jumps).
 struct OfflineOptions {
   bool contacts = false;  // FootContact: stance feet neither slide nor sink; swing feet above
   bool balance = false;   // CenterOfMassSupport: CoM over the stance feet
@@ -33,6 +36,15 @@ struct OfflineOptions {
   // interval. For a dataset of best-fitting postures; the written motion may then be faster
   // than the robot can move (RetargetingSummary::velocityExceeded counts the frames).
   bool converge = false;
+  // Recovery from discontinuities: on a frame where a mapped segment turns more than
+  // `jumpAngle` (rad) from the frame before (a near-180° turn, a dropout released,
+  // concatenated takes: no person turns 60° in a frame interval), the frame is also solved
+  // afresh, from the neutral posture with the heading re-aligned (Retargeter::restart), and
+  // that solution is kept when its error potential is below `recoveryGain` times the
+  // streamed one's. The written motion then jumps as the person's did.
+  bool recoverJumps = true;
+  double jumpAngle = 60.0 * kPi / 180;
+  double recoveryGain = 0.8;
 };
 
 struct RetargetingSummary {
@@ -64,6 +76,9 @@ struct RetargetingSummary {
   long velocityExceeded = 0;
   // With converge: settle iterations over all frames, and frames whose settle reached its cap.
   long settleIterations = 0, unsettled = 0;
+  // Frames (indices into the motion) where a jump was detected, and those where the fresh
+  // solution was kept (recoverJumps).
+  std::vector<long> jumpFrames, recoveredFrames;
 };
 
 }  // namespace retarget

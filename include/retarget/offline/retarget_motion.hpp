@@ -16,11 +16,18 @@
 #include "retarget/filters/minimum_jerk.hpp"
 #include "retarget/offline/feet_schedule.hpp"
 #include "retarget/offline/frame_stepper.hpp"
+#include "retarget/offline/jump_recovery.hpp"
 #include "retarget/offline/motion_metrics.hpp"
 #include "retarget/offline/options.hpp"
 #include "retarget/offline/retargeter_setup.hpp"
 
 namespace retarget {
+
+/// The motion's first frame interval (its frame rate's when it has one frame).
+inline double firstInterval(const Motion& motion) {
+  if (motion.frames.size() > 1) return motion.frames[1].time - motion.frames[0].time;
+  return motion.frameRate > 0 ? 1.0 / motion.frameRate : 1.0 / 120.0;
+}
 
 template <class ErrorMap, class OnFrame>
 RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, const LinkMap& map,
@@ -36,6 +43,15 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   applyJointOverrides(rt, model, file);
   rt.initialize(motion.frames.front());
   placeOnGround(rt, model, feet.soles, offline.basePosition);
+  // The first frame solved with the feet free too, taken when clearly better: anchored at the
+  // neutral posture, the feet can hold the initialisation away from a turned first frame.
+  if ((offline.contacts || offline.balance) &&
+      recoverFromJump(rt, motion.frames.front(), offline.recoveryGain,
+                      [](auto& r) { releaseFeet(r); })) {
+    placeOnGround(rt, model, feet.soles, offline.basePosition);
+    reanchorFeet(rt);
+    rt.settle(firstInterval(motion));
+  }
 
   const PersonStance person =
       personStance(motion, file, feet.segments, feet.count(), offline.preview);
@@ -56,6 +72,21 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       robotFeet.applyTo(rt, k);
       stepper.step(rt, motion.frames[k - 1], frame, FrameStepper::substepsAt(interval, stepRate),
                    offline.converge, sum);
+      if (offline.recoverJumps &&
+          largestSegmentTurn(map, motion.frames[k - 1], frame) > offline.jumpAngle) {
+        sum.jumpFrames.push_back(long(k));
+        // Solved afresh with the feet free; taken, it stands on the ground, each stance foot
+        // anchored anew where it is.
+        if (recoverFromJump(rt, frame, offline.recoveryGain, [](auto& r) { releaseFeet(r); })) {
+          sum.recoveredFrames.push_back(long(k));
+          metrics.restartStancePhases();
+          if (offline.contacts) placeOnGround(rt, model, feet.soles, false);
+          reanchorFeet(rt);
+          // The constraints then hold on this very frame: the CoM over the soles, the feet
+          // flat (settled on its targets with every constraint).
+          if (offline.contacts || offline.balance) rt.settle(interval);
+        }
+      }
       if (smoothing) {
         smoother.update(rt.jointPositions(), interval);
         sum.spikes += smoother.spikes();

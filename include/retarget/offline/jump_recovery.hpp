@@ -1,0 +1,87 @@
+#pragma once
+// Recovery from discontinuities in a recording (OfflineOptions::recoverJumps). A frame whose
+// segments turn further than any person turns in a frame interval (05_14_daz turns the hips
+// 178° between its first two frames) leaves the streamed robot in the basin it was in: bound by
+// its velocity limits, each step only approaches the new targets, and the nearest optimum is
+// often a wrong one (tilted, lying, the arms the long way round). On such a frame the offline
+// loop also solves the frame afresh, from the neutral posture with the heading re-aligned, and
+// keeps whichever of the two has the lower error potential.
+
+#include <Eigen/Core>
+#include <algorithm>
+
+#include "retarget/constraints/center_of_mass_support.hpp"
+#include "retarget/constraints/foot_contact.hpp"
+#include "retarget/lie/so3.hpp"
+#include "retarget/retargeting/human_frame.hpp"
+#include "retarget/retargeting/link_map.hpp"
+
+namespace retarget {
+
+/// The largest rotation (rad) of a mapped segment from frame `a` to frame `b`.
+inline double largestSegmentTurn(const LinkMap& map, const HumanFrame& a, const HumanFrame& b) {
+  double largest = 0;
+  for (const MappedLink& link : map.links) {
+    const int s = link.segment;
+    if (s < 0 || s >= a.segmentCount() || s >= b.segmentCount()) continue;
+    largest = std::max(largest, a.orientations[s].angularDistance(b.orientations[s]));
+  }
+  return largest;
+}
+
+/// Σ w_i θ_i² / 2 over the mapped links at the retargeter's current output.
+template <class R>
+double errorPotential(R& rt) {
+  const Eigen::VectorXd& theta = rt.trackingErrors();
+  double sum = 0;
+  for (int i = 0; i < theta.size(); ++i) sum += 0.5 * rt.linkWeight(i) * theta[i] * theta[i];
+  return sum;
+}
+
+/// Frees the feet of an offline retargeter from FootContact and CenterOfMassSupport, for a
+/// frame solved from scratch (initialisation, a jump): anchored where an old posture had them,
+/// they would hold the new one there.
+template <class R>
+void releaseFeet(R& rt) {
+  FootContact& contact = rt.template constraint<FootContact>();
+  CenterOfMassSupport& support = rt.template constraint<CenterOfMassSupport>();
+  for (int f = 0; f < contact.footCount(); ++f) contact.setStance(f, false);
+  for (int f = 0; f < support.footCount(); ++f) {
+    support.setStance(f, false);
+    support.setContact(f, false);
+  }
+}
+
+/// Anchors each stance foot of FootContact anew, where it is at the next step.
+template <class R>
+void reanchorFeet(R& rt) {
+  FootContact& contact = rt.template constraint<FootContact>();
+  for (int f = 0; f < contact.footCount(); ++f)
+    if (contact.stance(f)) {  // swing, then stance: anchored at the next step
+      contact.setStance(f, false);
+      contact.setStance(f, true);
+    }
+}
+
+/// After `rt` was stepped onto `frame`: solves the frame afresh on a copy of it
+/// (Retargeter::restart, with `release(copy)` run first: free the feet, so that contacts
+/// anchored in the old basin do not hold the new one) and takes that posture when it puts the
+/// error potential, measured on `rt` itself, below `gain` times the stepped one's; otherwise
+/// keeps the stepped posture. Returns whether the fresh posture was taken. (On a copy, since a
+/// fixed base's restart also re-aims the heading it holds the person to; the posture is judged
+/// under `rt`'s own.)
+template <class R, class Release>
+bool recoverFromJump(R& rt, const HumanFrame& frame, double gain, Release&& release) {
+  const double stepped = errorPotential(rt);
+  R fresh(rt);
+  release(fresh);
+  fresh.restart(frame);
+  const Pose base = rt.basePose();
+  const Eigen::VectorXd joints = rt.jointPositions();
+  rt.setConfiguration(fresh.basePose(), fresh.jointPositions());
+  if (errorPotential(rt) < gain * stepped) return true;
+  rt.setConfiguration(base, joints);
+  return false;
+}
+
+}  // namespace retarget
