@@ -88,7 +88,8 @@ TEST_CASE("Joint CSV: every number reads back as written, joints within their li
     for (int k = 0; k < rows; ++k) {
       RC_ASSERT(t.time[k] == 0.01 * double(k));
       RC_ASSERT(t.base[k].p == bases[k].p);  // bit for bit
-      RC_ASSERT((t.base[k].R - bases[k].R).cwiseAbs().maxCoeff() < 1e-15);
+      // The base through a quaternion and back: a few ulps (measured up to 1.1e-15).
+      RC_ASSERT((t.base[k].R - bases[k].R).cwiseAbs().maxCoeff() < 4e-15);
       for (int v = 0; v < model.variableCount(); ++v) {
         const JointLimits& l = model.variable(v).limits;
         RC_ASSERT(read[k][v] == std::clamp(joints[k][v], l.lower, l.upper));
