@@ -332,6 +332,87 @@ TEST_CASE("Foot contact: a swing foot does not sink; touchdown flattens it", "[b
   CHECK(ok == static_cast<int>(frames.size()));
 }
 
+// Guards the phases of a foot that steps (FootContact): a lift-off rises flat where it stood
+// (no corner drags along the ground), the swing sole's corners keep kClearance above the ground
+// though its targets push it down, and a touchdown while tilted is turned level in the air,
+// its lowest corner kept kHover up, before it is put down flat (no corner lands first).
+TEST_CASE("Foot contact: a foot lifts flat in place, swings clear, and lands level", "[balance]") {
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));
+  Wander wander(model, map);
+  FootContact& contact = standThenLiftLeft(rt, wander);
+  Data data(model);
+  const int left = model.frameIndex("l_sole");
+  forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+  const Vector3 start = updateFramePlacement(model, data, left).p;
+  Soles lifting, swing;
+  int liftSteps = 0;
+  for (int k = 0; k < 300; ++k) {
+    const bool wasLifting = contact.phase(0) == FootContact::Phase::Lifting;
+    rt.setTargets(wander.next(0.8));
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    if (wasLifting && contact.phase(0) == FootContact::Phase::Lifting) {
+      measure(model, data, rt.basePose(), rt.jointPositions(), left, start, lifting);
+      ++liftSteps;
+    } else if (contact.phase(0) == FootContact::Phase::Swing) {
+      measure(model, data, rt.basePose(), rt.jointPositions(), left, start, swing);
+    }
+  }
+  std::printf(
+      "lift-off: %d steps, moved %.2e m, tilt %.2e deg; swing: lowest corner %.3f mm, "
+      "tilt up to %.1f deg\n",
+      liftSteps, lifting.slip, lifting.tilt * 180 / kPi, 1000 * swing.lowest,
+      swing.tilt * 180 / kPi);
+  CHECK(liftSteps > 0);
+  CHECK(liftSteps * 0.01 <= FootContact::kLiftTimeout);
+  CHECK(lifting.slip < 2e-4);  // the linearisation's drift at 100 Hz (measured 6.2e-5 m)
+  CHECK(lifting.tilt < 5e-4);
+  CHECK(swing.lowest > FootContact::kClearance - 1e-4);
+  // The leg swung forward by 0.5 rad, the foot with it (tilted), then a touchdown there:
+  // levelled in the air, then put down.
+  HumanFrame forward = wander.still;
+  for (const MappedLink& link : map.links)
+    if (link.robotLink.rfind("l_", 0) == 0 && link.robotLink.find("hip") == std::string::npos &&
+        link.robotLink.find("shoulder") == std::string::npos &&
+        link.robotLink.find("arm") == std::string::npos &&
+        link.robotLink.find("elbow") == std::string::npos &&
+        link.robotLink.find("wrist") == std::string::npos &&
+        link.robotLink.find("hand") == std::string::npos)
+      forward.orientations[link.segment] =
+          Quaternion(axisAngle(Vector3::UnitY(), -0.5) *
+                     forward.orientations[link.segment].toRotationMatrix());
+  rt.setTargets(forward);
+  for (int k = 0; k < 100; ++k) REQUIRE(rt.step(0.01) == Status::Ok);
+  forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+  const double tiltAtTouchdown =
+      std::acos(std::min(1.0, updateFramePlacement(model, data, left).R(2, 2)));
+  REQUIRE(tiltAtTouchdown > 2 * kPi / 180);
+  contact.setStance(0, true);
+  rt.setTargets(wander.still);
+  double lowestWhileTilted = 1e9, tiltWhenDown = -1;
+  int steps = 0;
+  for (; steps < 100 && !contact.grounded(0); ++steps) {
+    REQUIRE(rt.step(0.01) == Status::Ok);
+    Soles now;
+    measure(model, data, rt.basePose(), rt.jointPositions(), left, Vector3::Zero(), now);
+    if (now.tilt > FootContact::kLevel) lowestWhileTilted = std::min(lowestWhileTilted, now.lowest);
+    if (tiltWhenDown < 0 && now.lowest < 0.002) tiltWhenDown = now.tilt;  // a corner reached the
+  }                                                                       // ground's 2 mm band
+  Soles landed;
+  measure(model, data, rt.basePose(), rt.jointPositions(), left, Vector3::Zero(), landed);
+  std::printf(
+      "touchdown at %.1f deg of tilt: lowest corner %.3f mm while tilted, %.4f deg when a "
+      "corner came down, on the ground in %d steps\n",
+      tiltAtTouchdown * 180 / kPi, 1000 * lowestWhileTilted, tiltWhenDown * 180 / kPi, steps);
+  CHECK(lowestWhileTilted > FootContact::kHover - 1e-4);
+  CHECK(tiltWhenDown >= 0);
+  CHECK(tiltWhenDown < FootContact::kLevel + 1e-3);
+  CHECK(contact.grounded(0));
+  CHECK(std::abs(landed.lowest) < 1e-4);
+  CHECK(std::abs(landed.highest) < 1e-4);
+}
+
 // Guards the relaxation of equality rows: a foot put down in the air while the legs cannot
 // move (their limits pinned to the posture) asks for a correction no step can give; the rows
 // are then held at zero velocity, so the other stance foot stays exactly where it is while the

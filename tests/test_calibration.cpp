@@ -1,4 +1,5 @@
-// The calibration posture solved from the person's frame (retargeting/calibration_posture.hpp).
+// The calibration posture solved from the person's frame (retargeting/calibration_posture.hpp),
+// and the feet levelled where the person stands (offline/foot_levelling.hpp).
 // What each test guards:
 //  - a person who is the robot itself, in an A-pose with the legs spread, against a mapping
 //    that lists a T-pose with straight legs: the solve recovers the shoulders' and hips' true
@@ -17,6 +18,7 @@
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/model/urdf.hpp"
+#include "retarget/offline/foot_levelling.hpp"
 #include "retarget/offline/retarget_motion.hpp"
 #include "retarget/quality/motion_quality.hpp"
 #include "retarget/retargeting/calibration_posture.hpp"
@@ -157,4 +159,76 @@ TEST_CASE("Calibration posture: CMU rest poses onto iCub", "[calibration][data]"
   resolveMapping(file, model, straight, &daz);
   CHECK_FALSE(daz.solved);
   CHECK(daz.joints == daz.listed);
+}
+
+// Guards the feet levelled where the person stands (offline/foot_levelling.hpp): a person whose
+// left foot stands turned by a known tilt against the calibration (the rest pose's foot) gets
+// that foot's calibration turned by exactly that tilt, about a horizontal axis of the sole (its
+// heading kept), so that the robot's sole at those targets is level; the right foot, level
+// already, and a take too short to tell, are left as calibrated.
+TEST_CASE("Foot levelling: a tilt the person stands with is taken out of the foot's calibration",
+          "[calibration]") {
+  const Model model = humanoid();
+  LinkMap map;
+  map.add("LeftFoot", "l_foot");
+  map.add("RightFoot", "r_foot");
+  MappingFile file;
+  file.feet.push_back({"left", "l_sole", "LeftFoot", 0.16, 0.08, Vector3::Zero(), 1});
+  file.feet.push_back({"right", "r_sole", "RightFoot", 0.16, 0.08, Vector3::Zero(), 2});
+  std::vector<Sole> soles;
+  for (const MappingFile::Foot& f : file.feet)
+    soles.push_back(
+        Sole::make(model.frameIndex(f.frame), f.frame, f.length, f.width, f.offset, "test"));
+  Data data(model);
+  forwardKinematics(model, data, Pose{}, Eigen::VectorXd::Zero(model.variableCount()));
+  const Matrix3 leftFoot = updateFramePlacement(model, data, model.frameIndex("l_foot")).R;
+  const Matrix3 rightFoot = updateFramePlacement(model, data, model.frameIndex("r_foot")).R;
+  const Matrix3 leftSole = soles[0].pose(model, data).R;
+  // The person's left foot turned by 12° about the foot's x and −8° about its y (toes down).
+  const Matrix3 tilt =
+      axisAngle(Vector3::UnitX(), 12 * kPi / 180) * axisAngle(Vector3::UnitY(), -8 * kPi / 180);
+  const double expected = std::acos((tilt.transpose() * Vector3::UnitZ()).z());
+  const auto take = [&](int frames) {
+    Motion motion;
+    motion.segments = map.segments;
+    for (int k = 0; k < frames; ++k) {
+      HumanFrame f(2);
+      f.time = k / 120.0;
+      f.orientations[0] = Quaternion(leftFoot * tilt);
+      f.orientations[1] = Quaternion(rightFoot);
+      motion.frames.push_back(f);
+    }
+    return motion;
+  };
+  const auto standing = [](std::size_t frames) {
+    PersonStance p;
+    p.stance.assign(frames, FeetFlags{true, true, true, true});
+    p.liftingSoon.assign(frames, FeetFlags{});
+    return p;
+  };
+  const Motion motion = take(60);  // 0.5 s of weight on both feet
+  LinkMap levelled = map;
+  const std::vector<FootLevelling> result =
+      levelFeet(levelled, model, file, motion, soles, standing(motion.frames.size()));
+  REQUIRE(result.size() == 2);
+  std::printf("foot levelling: left turned %.6f deg (the person's tilt %.6f), right %.2e\n",
+              result[0].angle * 180 / kPi, expected * 180 / kPi, result[1].angle);
+  CHECK(result[0].link == 0);
+  CHECK(result[0].frames == 59);  // frame 0 is stance by default, not measured
+  CHECK(result[0].angle == Approx(expected).margin(1e-12));
+  // The robot's sole at the levelled target: flat, and turned about a horizontal axis only.
+  const Matrix3 link_R_sole = leftFoot.transpose() * leftSole;
+  const Matrix3 target = (leftFoot * tilt) * levelled.links[0].H_R_R * link_R_sole;
+  CHECK((target.col(2) - Vector3::UnitZ()).norm() < 1e-12);
+  const Matrix3 before = (leftFoot * tilt) * map.links[0].H_R_R * link_R_sole;
+  CHECK(std::abs(log(before.transpose() * target).z()) < 1e-12);
+  CHECK(result[1].angle < 1e-7);
+  CHECK((levelled.links[1].H_R_R - map.links[1].H_R_R).norm() < 1e-7);
+  // Under 0.25 s of weight: too few frames to say how the person stands; left as calibrated.
+  const Motion brief = take(25);
+  LinkMap untouched = map;
+  const std::vector<FootLevelling> none =
+      levelFeet(untouched, model, file, brief, soles, standing(brief.frames.size()));
+  CHECK(none[0].angle == 0.0);
+  CHECK((untouched.links[0].H_R_R - map.links[0].H_R_R).norm() == 0.0);
 }

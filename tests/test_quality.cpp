@@ -7,7 +7,9 @@
 //    lines of every pair of points) on an integer grid, where both are exact;
 //  - the quality figures on postures whose answer is known by construction (flat, sliding,
 //    lifted, on an edge, tilted, crossed legs);
-//  - the figures measured from the written file equal those measured from memory.
+//  - the figures measured from the written file equal those measured from memory, and on 02_01
+//    onto iCub with balance they show the robot standing on its soles: the CoM over the soles
+//    that are down on every frame, no skating, no tilted stance, no penetration.
 
 #include <rapidcheck/catch.h>
 #include <catch2/catch.hpp>
@@ -316,7 +318,7 @@ TEST_CASE("Quality: figures on postures whose answer is known", "[quality]") {
 
 // What `--metrics` writes is measured from memory as each frame is written; a user measures the
 // CSV. The two must agree: guards the file's exactness and the figures' independence from
-// anything but the written postures.
+// anything but the written postures. Then the balance's own figures, from the file alone.
 TEST_CASE("Quality: the figures from the written CSV equal those from memory", "[quality][data]") {
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: skipping the CSV-against-memory figures");
@@ -369,4 +371,14 @@ TEST_CASE("Quality: the figures from the written CSV equal those from memory", "
   CHECK(a.baseTiltMax == Approx(b.baseTiltMax).margin(1e-12));
   CHECK(a.velocityExceeded == b.velocityExceeded);
   CHECK(a.accelerationSpikes == b.accelerationSpikes);
+  // The balance measured from the ground, from the file alone: the CoM over the soles that are
+  // down on every frame, no sole on a corner or an edge, no corner sliding 2 mm, none tilted or
+  // in the ground (measured: 343 of 343, 1.2 mm, 0.0°, 0.0 mm).
+  CHECK(b.supported == b.frames);
+  CHECK(b.flight == 0);
+  CHECK(b.pointOrEdge == 0);
+  CHECK(b.skate < 0.002);
+  CHECK(b.stanceTilt < 2 * kPi / 180);
+  CHECK(b.penetration < 0.001);
+  CHECK(b.feetCrossed == 0);
 }

@@ -29,6 +29,9 @@ inline void printQuality(const MotionQuality& q) {
       "frames, acceleration spikes on %ld\n",
       c.feetCrossed, c.handsCrossed, c.baseTiltMax * deg, c.baseTiltMean * deg, c.velocityExceeded,
       c.accelerationSpikes);
+  if (c.discontinuities > 0)
+    std::printf("  (%ld recovered jumps of the recording: nothing above is measured across them)\n",
+                c.discontinuities);
 }
 
 inline void writeQualityJson(std::ostream& out, const MotionQuality& q) {
@@ -50,6 +53,7 @@ inline void writeQualityJson(std::ostream& out, const MotionQuality& q) {
       {"pointOrEdge", double(c.pointOrEdge)},
       {"skate", c.skate},
       {"skateSpeed", c.skateSpeed},
+      {"discontinuities", double(c.discontinuities)},
       {"penetration", c.penetration},
       {"stanceTilt", c.stanceTilt},
       {"feetCrossed", double(c.feetCrossed)},
@@ -91,8 +95,9 @@ inline void writeQualityJson(std::ostream& out, const MotionQuality& q) {
   column("baseHeight", [](const FrameQuality& x) { return x.baseHeight; });
   column("baseTilt", [](const FrameQuality& x) { return x.baseTilt; });
   column("speedRatio", [](const FrameQuality& x) { return x.speedRatio; });
+  column("accelerationSpike", [](const FrameQuality& x) { return x.accelerationSpike; });
   column(
-      "accelerationSpike", [](const FrameQuality& x) { return x.accelerationSpike; }, true);
+      "discontinuity", [](const FrameQuality& x) { return x.discontinuity; }, true);
   out << "}}\n";
 }
 

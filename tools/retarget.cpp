@@ -3,6 +3,7 @@
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
 //                [--max-jump RAD] [--converge] [--metrics quality.json] [--no-jump-recovery]
+//                [--no-foot-levelling]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
@@ -65,7 +66,7 @@ RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, co
   auto summary = retargetMotion<ErrorMap>(
       model, file, map, motion, rate,
       [&](const HumanFrame& frame, const Pose& base, const Eigen::VectorXd& s,
-          const Eigen::VectorXd& errors) {
+          const Eigen::VectorXd& errors, const FrameEvents& events) {
         // What the file holds (clamped joints, the base from its quaternion), for the report
         // and the quality figures alike.
         for (int v = 0; v < s.size(); ++v) {
@@ -75,7 +76,8 @@ RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, co
         Quaternion q(base.R);
         if (q.w() < 0) q.coeffs() = -q.coeffs();
         writer.write(frame.time, base, written);
-        quality.add(frame.time, Pose{q.normalized().toRotationMatrix(), base.p}, written, frame);
+        quality.add(frame.time, Pose{q.normalized().toRotationMatrix(), base.p}, written, frame,
+                    events.recovered);
         recording.time.push_back(frame.time);
         if (model.floatingBase())
           recording.base.insert(recording.base.end(),
@@ -268,15 +270,27 @@ int run(const RunOptions& options) {
                   : "");
   if (!summary.jumpFrames.empty()) {
     std::printf(
-        "  jumps: %zu frames where a segment turned more than %.0f deg since the frame "
-        "before; solved afresh on %zu",
-        summary.jumpFrames.size(), o.offline.jumpAngle * kDeg, summary.recoveredFrames.size());
+        "  jumps: %zu frames where a segment turned more than %.0f deg (the base's %.0f deg) "
+        "since the frame before; solved afresh on %zu",
+        summary.jumpFrames.size(), o.offline.jumpAngle * kDeg, o.offline.baseJumpAngle * kDeg,
+        summary.recoveredFrames.size());
     for (std::size_t i = 0; i < std::min<std::size_t>(summary.recoveredFrames.size(), 10); ++i)
       std::printf("%s %ld", i == 0 ? " (frames" : ",", summary.recoveredFrames[i]);
     std::printf("%s\n", summary.recoveredFrames.empty()       ? ""
                         : summary.recoveredFrames.size() > 10 ? ", ...)"
                                                               : ")");
   }
+  std::string levelling;
+  for (std::size_t i = 0; i < summary.footLevelling.size() && i < file.feet.size(); ++i)
+    if (summary.footLevelling[i] > 0) {
+      char part[96];
+      std::snprintf(part, sizeof part, "%s %s %.1f deg over %ld frames",
+                    levelling.empty() ? "" : ",", file.feet[i].side.c_str(),
+                    summary.footLevelling[i] * kDeg, summary.footLevellingFrames[i]);
+      levelling += part;
+    }
+  if (!levelling.empty())
+    std::printf("  feet levelled where the person stands:%s of weight\n", levelling.c_str());
   if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);
@@ -347,7 +361,7 @@ void usage() {
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
       "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
       "               [--max-jump RAD] [--converge] [--metrics quality.json]\n"
-      "               [--no-jump-recovery]\n"
+      "               [--no-jump-recovery] [--no-foot-levelling]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -391,6 +405,8 @@ int main(int argc, char** argv) {
           o.offline.converge = true;
         else if (args[i] == "--no-jump-recovery")
           o.offline.recoverJumps = false;
+        else if (args[i] == "--no-foot-levelling")
+          o.offline.levelFeet = false;
         else if (args[i] == "--base-position")
           o.offline.basePosition = true;
         else if (args[i] == "--smooth" || args[i] == "--max-jump") {

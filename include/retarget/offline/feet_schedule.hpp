@@ -4,6 +4,7 @@
 // the person through a ContactSchedule (a lift-off waits for the weight) and otherwise as it is.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -66,7 +67,9 @@ inline PersonStance personStance(const Motion& motion, const MappingFile& file,
 /// person's stance as it is.
 class RobotFeet {
  public:
-  static constexpr double kGrounded = 0.002;  // m: a sole whose lowest corner is this low is down
+  // m: a sole whose corners are all this low is down (one corner down holds nothing up: it is
+  // a landing or lifting sole, not support)
+  static constexpr double kGrounded = 0.002;
 
   RobotFeet(const PersonStance& person, int feet, bool scheduled)
       : person_(person), feet_(feet), scheduled_(scheduled && feet > 0), schedule_(feet) {}
@@ -81,9 +84,13 @@ class RobotFeet {
     for (int i = 0; i < feet_; ++i) {
       const Sole& foot = soles[std::size_t(i)];
       const Pose sole = foot.pose(model, data);
-      for (int c = 0; c < 4; ++c)
-        corners_[std::size_t(i)][std::size_t(c)] = foot.corner(sole, c).head<2>();
-      grounded[std::size_t(i)] = foot.lowestCorner(sole) < kGrounded;
+      double highest = -std::numeric_limits<double>::infinity();
+      for (int c = 0; c < 4; ++c) {
+        const Vector3 corner = foot.corner(sole, c);
+        corners_[std::size_t(i)][std::size_t(c)] = corner.head<2>();
+        highest = std::max(highest, corner.z());
+      }
+      grounded[std::size_t(i)] = highest < kGrounded;
     }
     schedule_.update(person_.stance[k].data(), person_.liftingSoon[k].data(), com.head<2>(),
                      corners_.data(), interval, grounded.data());

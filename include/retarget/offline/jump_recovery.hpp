@@ -29,6 +29,13 @@ inline double largestSegmentTurn(const LinkMap& map, const HumanFrame& a, const 
   return largest;
 }
 
+/// The rotation (rad) of segment `segment` from frame `a` to frame `b` (0 for −1 or a segment
+/// a frame lacks).
+inline double segmentTurn(int segment, const HumanFrame& a, const HumanFrame& b) {
+  if (segment < 0 || segment >= a.segmentCount() || segment >= b.segmentCount()) return 0.0;
+  return a.orientations[segment].angularDistance(b.orientations[segment]);
+}
+
 /// Σ w_i θ_i² / 2 over the mapped links at the retargeter's current output.
 template <class R>
 double errorPotential(R& rt) {
@@ -45,7 +52,7 @@ template <class R>
 void releaseFeet(R& rt) {
   FootContact& contact = rt.template constraint<FootContact>();
   CenterOfMassSupport& support = rt.template constraint<CenterOfMassSupport>();
-  for (int f = 0; f < contact.footCount(); ++f) contact.setStance(f, false);
+  for (int f = 0; f < contact.footCount(); ++f) contact.release(f);
   for (int f = 0; f < support.footCount(); ++f) {
     support.setStance(f, false);
     support.setContact(f, false);
@@ -61,6 +68,28 @@ void reanchorFeet(R& rt) {
       contact.setStance(f, false);
       contact.setStance(f, true);
     }
+}
+
+/// Steps `rt` on `frame`'s targets held still (no angular velocity) until every foot in
+/// contact is down, level and on the ground (FootContact::grounded), at most `maxSteps` steps of
+/// `dt`: a posture solved afresh stands where its feet were put, and a tilted foot is put down
+/// level in the steps a robot would take to do it. Returns the steps taken.
+template <class R>
+int putFeetDown(R& rt, const HumanFrame& frame, double dt, int maxSteps = 200) {
+  const FootContact& contact = rt.template constraint<FootContact>();
+  HumanFrame still = frame;
+  for (Vector3& w : still.angularVelocities) w.setZero();
+  rt.setTargets(still);
+  int steps = 0;
+  for (; steps < maxSteps; ++steps) {
+    bool down = true;
+    for (int f = 0; f < contact.footCount(); ++f)
+      down = down && (!contact.stance(f) || (steps > 0 && contact.grounded(f)));
+    if (down) break;
+    rt.step(dt);
+  }
+  rt.setTargets(frame);
+  return steps;
 }
 
 /// After `rt` was stepped onto `frame`: solves the frame afresh on a copy of it

@@ -41,10 +41,26 @@ struct OfflineOptions {
   // concatenated takes: no person turns 60° in a frame interval), the frame is also solved
   // afresh, from the neutral posture with the heading re-aligned (Retargeter::restart), and
   // that solution is kept when its error potential is below `recoveryGain` times the
-  // streamed one's. The written motion then jumps as the person's did.
+  // streamed one's. The written motion then jumps as the person's did. The base's segment
+  // (the pelvis) has its own threshold, `baseJumpAngle`: the whole body turned at once
+  // (10_02_daz's first frame is its rest pose, 38° from the next) leaves the feet anchored at
+  // the old heading and the legs twisted by as much. No shared CMU clip turns the pelvis by
+  // more than 10° between two of its other frames.
   bool recoverJumps = true;
+  // Each foot's calibration turned so that the robot's sole is level, on average, over the
+  // frames the person's foot bears weight (offline/foot_levelling.hpp): a rest pose need not
+  // hold the feet as they stand. With contacts or balance only: without them the floating base
+  // is not held to the ground, and the feet follow the person's as calibrated.
+  bool levelFeet = true;
   double jumpAngle = 60.0 * kPi / 180;
+  double baseJumpAngle = 20.0 * kPi / 180;
   double recoveryGain = 0.8;
+};
+
+/// What happened on one frame of the offline loop, for an onFrame that takes it.
+struct FrameEvents {
+  bool jump = false;       // a jump was detected on this frame (recoverJumps)
+  bool recovered = false;  // ... and the frame solved afresh was taken: the output jumps here
 };
 
 struct RetargetingSummary {
@@ -79,6 +95,10 @@ struct RetargetingSummary {
   // Frames (indices into the motion) where a jump was detected, and those where the fresh
   // solution was kept (recoverJumps).
   std::vector<long> jumpFrames, recoveredFrames;
+  // Per foot of the mapping file (levelFeet): the turn given to its link's calibration (rad;
+  // 0: left as calibrated) and the frames of weight it was measured over.
+  std::vector<double> footLevelling;
+  std::vector<long> footLevellingFrames;
 };
 
 }  // namespace retarget

@@ -5,7 +5,7 @@
 // is stepped (optionally in substeps at a higher rate, targets interpolated by slerp, and
 // optionally settled to convergence: OfflineOptions::converge) and handed to `onFrame(frame,
 // basePose, jointPositions)`, or to `onFrame(frame, basePose, jointPositions, linkErrors)` (rad per
-// mapped link) if it takes four.
+// mapped link) if it takes four, and with the frame's FrameEvents if it takes five.
 //
 // The pieces, each in its own header of offline/: the retargeter's set-up from the file
 // (retargeter_setup.hpp), the person's and the robot's feet (feet_schedule.hpp), one frame's
@@ -15,6 +15,7 @@
 
 #include "retarget/filters/minimum_jerk.hpp"
 #include "retarget/offline/feet_schedule.hpp"
+#include "retarget/offline/foot_levelling.hpp"
 #include "retarget/offline/frame_stepper.hpp"
 #include "retarget/offline/jump_recovery.hpp"
 #include "retarget/offline/motion_metrics.hpp"
@@ -38,7 +39,15 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   const RetargeterOptions options =
       offlineRetargeterOptions(model, file, motion, offline, sum.baseScale);
   const OfflineFeet feet(model, file, motion, offline);
-  OfflineRetargeter<ErrorMap> rt(model, map, options, JointPositionLimits(model),
+  const PersonStance person =
+      personStance(motion, file, feet.segments, feet.count(), offline.preview);
+  LinkMap levelled = map;
+  if (offline.levelFeet && (offline.contacts || offline.balance))
+    for (const FootLevelling& l : levelFeet(levelled, model, file, motion, feet.soles, person)) {
+      sum.footLevelling.push_back(l.angle);
+      sum.footLevellingFrames.push_back(l.frames);
+    }
+  OfflineRetargeter<ErrorMap> rt(model, levelled, options, JointPositionLimits(model),
                                  JointVelocityLimits(model), feet.contact, feet.support);
   applyJointOverrides(rt, model, file);
   rt.initialize(motion.frames.front());
@@ -50,15 +59,16 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
                       [](auto& r) { releaseFeet(r); })) {
     placeOnGround(rt, model, feet.soles, offline.basePosition);
     reanchorFeet(rt);
-    rt.settle(firstInterval(motion));
   }
+  // The first frame written as the constraints hold it: the feet put down level.
+  if (offline.contacts) putFeetDown(rt, motion.frames.front(), firstInterval(motion));
 
-  const PersonStance person =
-      personStance(motion, file, feet.segments, feet.count(), offline.preview);
   RobotFeet robotFeet(person, feet.count(), offline.balance);
   Data data(model);  // the posture before each frame, for the schedule
   const double stepRate = offline.contacts ? std::max(rate, offline.contactRate) : rate;
   FrameStepper stepper(motion.frames.front());
+  const int baseSegment =
+      file.baseLink >= 0 ? motion.findSegment(file.links[std::size_t(file.baseLink)].human) : -1;
   const bool smoothing = offline.smooth > 0;
   MinimumJerk smoother(model, smoothing ? offline.smooth : 1.0, offline.maxJump);
   MotionMetrics metrics(model, feet.soles, rt.linkCount(), sum);
@@ -66,6 +76,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
 
   for (std::size_t k = 0; k < motion.frames.size(); ++k) {
     const HumanFrame& frame = motion.frames[k];
+    FrameEvents events;
     const double interval = k > 0 ? frame.time - motion.frames[k - 1].time : 0.0;
     if (k > 0) {
       robotFeet.update(k, model, data, rt.basePose(), rt.jointPositions(), feet.soles, interval);
@@ -73,18 +84,20 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       stepper.step(rt, motion.frames[k - 1], frame, FrameStepper::substepsAt(interval, stepRate),
                    offline.converge, sum);
       if (offline.recoverJumps &&
-          largestSegmentTurn(map, motion.frames[k - 1], frame) > offline.jumpAngle) {
+          (largestSegmentTurn(map, motion.frames[k - 1], frame) > offline.jumpAngle ||
+           segmentTurn(baseSegment, motion.frames[k - 1], frame) > offline.baseJumpAngle)) {
         sum.jumpFrames.push_back(long(k));
+        events.jump = true;
         // Solved afresh with the feet free; taken, it stands on the ground, each stance foot
         // anchored anew where it is.
         if (recoverFromJump(rt, frame, offline.recoveryGain, [](auto& r) { releaseFeet(r); })) {
           sum.recoveredFrames.push_back(long(k));
+          events.recovered = true;
           metrics.restartStancePhases();
           if (offline.contacts) placeOnGround(rt, model, feet.soles, false);
           reanchorFeet(rt);
-          // The constraints then hold on this very frame: the CoM over the soles, the feet
-          // flat (settled on its targets with every constraint).
-          if (offline.contacts || offline.balance) rt.settle(interval);
+          // The constraints then hold on this very frame: the feet put down level.
+          if (offline.contacts) putFeetDown(rt, frame, interval);
         }
       }
       if (smoothing) {
@@ -99,7 +112,11 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     metrics.observe(k, rt.basePose(), written, error,
                     rt.template constraint<JointVelocityLimits>().limits(), interval, robotFeet);
     if constexpr (std::is_invocable_v<OnFrame&, const HumanFrame&, const Pose&,
-                                      const Eigen::VectorXd&, const Eigen::VectorXd&>)
+                                      const Eigen::VectorXd&, const Eigen::VectorXd&,
+                                      const FrameEvents&>)
+      onFrame(frame, rt.basePose(), written, error, events);
+    else if constexpr (std::is_invocable_v<OnFrame&, const HumanFrame&, const Pose&,
+                                           const Eigen::VectorXd&, const Eigen::VectorXd&>)
       onFrame(frame, rt.basePose(), written, error);
     else
       onFrame(frame, rt.basePose(), written);

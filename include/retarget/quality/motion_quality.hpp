@@ -80,6 +80,7 @@ struct FrameQuality {
   double baseTilt = kNaN;  // rad: the base's up axis against the person's pelvis's
   double speedRatio = 0;   // the largest |Δs/Δt| over its velocity limit, since the last frame
   bool accelerationSpike = false;  // a joint's velocity changed by more than its limit
+  bool discontinuity = false;      // added as one: nothing measured from the frame before
 };
 
 /// A clip's figures (counts of frames; lengths in m, angles in rad).
@@ -90,6 +91,7 @@ struct ClipQuality {
   long pointOrEdge = 0;  // corners down that span no area
   double skate = 0;      // the longest horizontal travel of a corner while it stays down
   double skateSpeed = 0;
+  long discontinuities = 0;  // frames added as a discontinuity (not measured across)
   double penetration = 0;
   double stanceTilt = 0;
   long feetCrossed = 0, handsCrossed = 0;
@@ -111,9 +113,20 @@ class MotionQuality {
 
   /// Adds the frame written at `time`; `person` is the human frame it was retargeted from
   /// (its positions give the person's sides; without them nothing counts as crossed).
-  void add(double time, const Pose& base, const Eigen::VectorXd& joints, const HumanFrame& person) {
+  /// `discontinuity`: the output jumps on this frame by design (a recovered jump of the
+  /// recording, FrameEvents::recovered), so the figures between two frames (skating, joint
+  /// speed and acceleration) start afresh here instead of measuring the jump.
+  void add(double time, const Pose& base, const Eigen::VectorXd& joints, const HumanFrame& person,
+           bool discontinuity = false) {
+    if (discontinuity) {
+      std::fill(down_.begin(), down_.end(), 0);
+      previousJoints_.resize(0);
+      previousVelocity_.resize(0);
+      ++clip_.discontinuities;
+    }
     FrameQuality f;
     f.time = time;
+    f.discontinuity = discontinuity;
     forwardKinematics(model_, data_, base, joints);
     measureSoles(f);
     measureSides(f, person);
@@ -224,7 +237,7 @@ class MotionQuality {
 
   void measureJoints(FrameQuality& f, double time, const Eigen::VectorXd& joints) {
     const int n = model_.variableCount();
-    if (!frames_.empty()) {
+    if (!frames_.empty() && previousJoints_.size() == n) {
       const double dt = time - frames_.back().time;
       if (dt > 0) {
         const Eigen::VectorXd velocity = (joints - previousJoints_) / dt;
