@@ -29,26 +29,26 @@ feet:
   right: {frame: r_sole, size: [0.12, 0.06]}
 # The URDF gives the torso, neck and arm joints a velocity limit of 50000 rad/s, a placeholder:
 # steps that fast turn a joint by radians in one tick, far beyond what the step's linearisation
-# holds (with balance the CoM then left the soles by 5 cm). 10 rad/s instead, a little above
-# the legs' 7.64.
+# holds (with balance the CoM then left the soles by 5 cm on 05_14_daz). 20 rad/s instead: at
+# the 480 steps per second of contacts, at most 0.04 rad per step.
 joints:
-  torso_pitch: {velocity: 10}
-  torso_roll: {velocity: 10}
-  torso_yaw: {velocity: 10}
-  neck_pitch: {velocity: 10}
-  neck_roll: {velocity: 10}
-  neck_yaw: {velocity: 10}
-  r_shoulder_pitch: {velocity: 10}
-  r_shoulder_roll: {velocity: 10}
-  r_shoulder_yaw: {velocity: 10}
-  r_elbow: {velocity: 10}
-  r_wrist_prosup: {velocity: 10}
-  r_wrist_pitch: {velocity: 10}
-  r_wrist_yaw: {velocity: 10}
-  l_shoulder_pitch: {velocity: 10}
-  l_shoulder_roll: {velocity: 10}
-  l_shoulder_yaw: {velocity: 10}
-  l_elbow: {velocity: 10}
-  l_wrist_prosup: {velocity: 10}
-  l_wrist_pitch: {velocity: 10}
-  l_wrist_yaw: {velocity: 10}
+  torso_pitch: {velocity: 20}
+  torso_roll: {velocity: 20}
+  torso_yaw: {velocity: 20}
+  neck_pitch: {velocity: 20}
+  neck_roll: {velocity: 20}
+  neck_yaw: {velocity: 20}
+  r_shoulder_pitch: {velocity: 20}
+  r_shoulder_roll: {velocity: 20}
+  r_shoulder_yaw: {velocity: 20}
+  r_elbow: {velocity: 20}
+  r_wrist_prosup: {velocity: 20}
+  r_wrist_pitch: {velocity: 20}
+  r_wrist_yaw: {velocity: 20}
+  l_shoulder_pitch: {velocity: 20}
+  l_shoulder_roll: {velocity: 20}
+  l_shoulder_yaw: {velocity: 20}
+  l_elbow: {velocity: 20}
+  l_wrist_prosup: {velocity: 20}
+  l_wrist_pitch: {velocity: 20}
+  l_wrist_yaw: {velocity: 20}

@@ -86,8 +86,9 @@ TEST_CASE("Offline loop: after a 180-degree jump mid-take, as a fresh start", "[
 
 // CMU 05_14_daz: frame 0 is the rest pose, frame 1 turns the hips 178°. Whole and without
 // frame 0 must end within 0.5° of each other, with and without balance; without the recovery
-// the balanced robot stays in a wrong basin on the whole take (iCub 73.0° against 16.3°, Atlas
-// 86.5° against 15.1°; without balance both find their way back, 12.5° and 12.0°).
+// the balanced robot stays in a wrong basin on the whole take (iCub 72.8° against 16.1°, Atlas
+// 86.5° against 15.1°), and so does iCub without balance (38.3° against 11.2°; Atlas finds its
+// way back, 12.0°).
 TEST_CASE("Offline loop: 05_14_daz whole and without its rest frame", "[recovery][data]") {
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: skipping 05_14_daz");
@@ -118,7 +119,7 @@ TEST_CASE("Offline loop: 05_14_daz whole and without its rest frame", "[recovery
                   name, balance ? " with balance" : "", a * 180 / kPi, b * 180 / kPi);
       INFO(name << (balance ? " with balance" : ""));
       CHECK(std::abs(a - b) < 0.5 * kPi / 180);
-      if (balance) CHECK(mean(whole, false) > a + 30 * kPi / 180);
+      if (balance || std::string(name) == "icub") CHECK(mean(whole, false) > a + 20 * kPi / 180);
     }
   }
 }
