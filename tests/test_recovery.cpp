@@ -1,18 +1,22 @@
-// Recovery from discontinuities in the offline loop (offline/jump_recovery.hpp). What it guards:
-// a take whose second half is turned 180° about the vertical, jumping there in one frame,
-// follows the person right after the jump as closely as that second half retargeted on its own
-// does from its start (the recovery finds the basin a fresh start finds), the jump frame is
-// reported, and without the recovery the robot lags far behind for that while (the test can
-// fail).
+// Recovery from discontinuities, offline (offline/jump_recovery.hpp) and streaming
+// (retargeting/stream_recovery.hpp). What it guards: a take whose second half is turned 180°
+// about the vertical, jumping there in one frame, follows the person right after the jump as
+// closely as that second half retargeted on its own does from its start (the recovery finds the
+// basin a fresh start finds), the jump frame is reported, and without the recovery the robot
+// lags far behind for that while (the test can fail). Streaming, the robot moves to the fresh
+// posture within its velocity limits, in no more ticks than the slowest joint's distance over
+// its limit, and the ticks allocate nothing.
 
 #include <catch2/catch.hpp>
 #include <cstdio>
 
+#include "allocation_counter.hpp"
 #include "retarget/generators/human_motion.hpp"
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/offline/retarget_motion.hpp"
+#include "retarget/retargeting/stream_recovery.hpp"
 #include "support.hpp"
 
 using namespace retarget;
@@ -122,4 +126,144 @@ TEST_CASE("Offline loop: 05_14_daz whole and without its rest frame", "[recovery
       if (balance || std::string(name) == "icub") CHECK(mean(whole, false) > a + 20 * kPi / 180);
     }
   }
+}
+
+TEST_CASE("Streaming: after a 180-degree jump, a bounded move to the fresh posture", "[recovery]") {
+  const Model robot =
+      loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
+  const MappingFile file =
+      loadMapping((test::sourceDir() / "configs/retarget_humanoid.yaml").string());
+  const Motion take = ProceduralHumanMotion{}.record(4.0, 60.0);
+  const std::size_t half = take.frames.size() / 2;
+  std::vector<HumanFrame> jumped = take.frames;
+  for (std::size_t k = half; k < jumped.size(); ++k)
+    turn(jumped[k], axisAngle(Vector3::UnitZ(), kPi));
+  const std::vector<HumanFrame> second(jumped.begin() + long(half), jumped.end());
+  const LinkMap map = resolveMapping(file, robot, take);
+  const double dt = 1.0 / 60.0;
+  const Eigen::VectorXd velocityLimit =
+      DefaultRetargeter(robot, map).constraint<JointVelocityLimits>().limits();
+  // The mean link error over the 0.5 s after tick `from`.
+  const auto meanAfter = [&](const std::vector<double>& errors, std::size_t from) {
+    double sum = 0;
+    long n = 0;
+    for (std::size_t k = from; k < errors.size() && k <= from + 30; ++k, ++n) sum += errors[k];
+    return n ? sum / double(n) : 0.0;
+  };
+  // Streamed with the recovery, then without, then the second half from a fresh start.
+  DefaultRetargeter rt(robot, map);
+  rt.initialize(jumped.front());
+  StreamRecovery<DefaultRetargeter> recovery(rt);
+  std::vector<double> errors;
+  std::vector<long> jumpTicks;
+  long moveTicks = 0, maxTicks = 0, notOk = 0;
+  double worstSpeed = 0;  // the largest |Δs| / (v dt) between ticks
+  Eigen::VectorXd last = rt.jointPositions();
+  errors.reserve(jumped.size());
+  jumpTicks.reserve(4);
+  test::AllocationCounter counter;
+  for (std::size_t k = 1; k < jumped.size(); ++k) {
+    moveTicks += recovery.recovering();  // this tick moves to the fresh posture
+    notOk += recovery.tick(rt, jumped[k], dt) != Status::Ok;  // (no Catch macro: it allocates)
+    if (recovery.jumped()) {
+      jumpTicks.push_back(long(k));
+      // The bound, from the distance the move covers and each joint's limit.
+      for (int v = 0; v < robot.variableCount(); ++v)
+        maxTicks = std::max(
+            maxTicks, long(std::ceil(std::abs(recovery.goalJoints()[v] - rt.jointPositions()[v]) /
+                                     (velocityLimit[v] * dt))));
+    }
+    for (int v = 0; v < robot.variableCount(); ++v)
+      worstSpeed = std::max(worstSpeed,
+                            std::abs(rt.jointPositions()[v] - last[v]) / (velocityLimit[v] * dt));
+    last = rt.jointPositions();
+    errors.push_back(rt.trackingErrors().mean());
+  }
+  const long allocations = static_cast<long>(counter.count());
+  DefaultRetargeter stuck(robot, map), fresh(robot, map);
+  stuck.initialize(jumped.front());
+  std::vector<double> stuckErrors, freshErrors;
+  for (std::size_t k = 1; k < jumped.size(); ++k) {
+    stuck.setTargets(jumped[k]);
+    stuck.step(dt);
+    stuckErrors.push_back(stuck.trackingErrors().mean());
+  }
+  fresh.initialize(second.front());
+  freshErrors.push_back(fresh.trackingErrors().mean());
+  for (std::size_t k = 1; k < second.size(); ++k) {
+    fresh.setTargets(second[k]);
+    fresh.step(dt);
+    freshErrors.push_back(fresh.trackingErrors().mean());
+  }
+  // errors[k - 1] is tick k's; the move takes the ticks after the jump's, and the first tick
+  // stepped after it is half + moveTicks + 1, second[moveTicks + 1] from the fresh start.
+  const std::size_t after = half + std::size_t(moveTicks);
+  const double recovered = meanAfter(errors, after);
+  const double fromFresh = meanAfter(freshErrors, std::size_t(moveTicks) + 1);
+  // From the jump on, the move included, against the stream without the recovery.
+  const double sinceJump = meanAfter(errors, half - 1),
+               withoutRecovery = meanAfter(stuckErrors, half - 1);
+  std::printf(
+      "streamed 180-degree jump at tick %zu: moved to the fresh posture in %ld ticks (bound "
+      "%ld), joints at most %.3f of their velocity limit; mean link error over the next 0.5 s "
+      "%.3f deg recovered, %.3f deg from a fresh start; from the jump on %.3f deg, %.3f deg "
+      "without recovery; %ld allocations\n",
+      half, moveTicks, maxTicks, worstSpeed, recovered * 180 / kPi, fromFresh * 180 / kPi,
+      sinceJump * 180 / kPi, withoutRecovery * 180 / kPi, allocations);
+  CHECK(notOk == 0);
+  CHECK(jumpTicks == std::vector<long>{long(half)});
+  CHECK(recovery.recoveries() == 1);
+  CHECK(moveTicks >= 1);
+  CHECK(moveTicks <= maxTicks);
+  CHECK(worstSpeed <= 1.0 + 1e-9);
+  CHECK(allocations == 0);
+  // This take's stream finds its own way back within two ticks (from the jump on 4.3° without
+  // the recovery, 4.6° with it); what the recovery must give is the fresh start's basin
+  // (measured 0.094° against 0.093°). 05_14_daz below is where streaming alone stays lost.
+  CHECK(std::abs(recovered - fromFresh) < 0.05 * kPi / 180);
+}
+
+// CMU 05_14_daz streamed onto iCub (frame 0 the rest pose, frame 1 the hips turned 178°): the
+// stepped stream stays in a wrong basin for the whole take; with StreamRecovery it follows the
+// person about as well as the offline loop, which lets its output jump (11.15°).
+TEST_CASE("Streaming: 05_14_daz onto iCub recovers from its first frame", "[recovery][data]") {
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping 05_14_daz");
+    return;
+  }
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/05_14_daz.bvh").string());
+  const Model model =
+      loadUrdf((test::sharedData() / "robots/icub/iCubGazeboV2_5.urdf").string(), Base::Floating);
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
+  const LinkMap map = resolveMapping(file, model, motion);
+  RetargeterOptions options;
+  if (file.regularization) options.regularization = *file.regularization;
+  const auto stream = [&](bool recover) {
+    DefaultRetargeter rt(model, map, options);
+    applyJointOverrides(rt, model, file);
+    rt.initialize(motion.frames.front());
+    StreamRecovery<DefaultRetargeter> recovery(rt);
+    double sum = rt.trackingErrors().mean();
+    for (std::size_t k = 1; k < motion.frames.size(); ++k) {
+      const double dt = motion.frames[k].time - motion.frames[k - 1].time;
+      if (recover) {
+        recovery.tick(rt, motion.frames[k], dt);
+      } else {
+        rt.setTargets(motion.frames[k]);
+        rt.step(dt);
+      }
+      sum += rt.trackingErrors().mean();
+    }
+    return std::pair{sum / double(motion.frames.size()), recovery.recoveries()};
+  };
+  const auto [recovered, recoveries] = stream(true);
+  const auto [stepped, none] = stream(false);
+  std::printf(
+      "05_14_daz streamed onto iCub: mean link error %.3f deg with the recovery (%ld), "
+      "%.3f deg without\n",
+      recovered * 180 / kPi, recoveries, stepped * 180 / kPi);
+  CHECK(recoveries >= 1);
+  CHECK(none == 0);
+  CHECK(recovered < stepped - 10 * kPi / 180);
+  CHECK(recovered < 12.5 * kPi / 180);
 }

@@ -38,3 +38,4 @@
 #include "retarget/retargeting/human_frame.hpp"
 #include "retarget/retargeting/link_map.hpp"
 #include "retarget/retargeting/retargeter.hpp"
+#include "retarget/retargeting/stream_recovery.hpp"
