@@ -6,6 +6,9 @@
 
 #include <cstdio>
 #include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "report.hpp"
 
@@ -32,6 +35,33 @@ inline void printQuality(const MotionQuality& q) {
   if (c.discontinuities > 0)
     std::printf("  (%ld recovered jumps of the recording: nothing above is measured across them)\n",
                 c.discontinuities);
+}
+
+/// The report's timeline marks: the recovered jumps, then the frames of each artefact; those
+/// of the ground only when the run held the robot to it (`ground`: contacts or balance), since
+/// a floating base that is not is off the ground on every frame.
+inline std::vector<std::pair<std::string, std::vector<long>>> timelineMarks(
+    const MotionQuality& q, const std::vector<long>& recoveredFrames, bool ground) {
+  constexpr double kTilted = 2.0 * kPi / 180;  // rad: a stance sole tilted further
+  constexpr double kSkating = 0.02;            // m/s: a corner down sliding faster
+  std::vector<std::pair<std::string, std::vector<long>>> marks;
+  marks.push_back({"recovered jump", recoveredFrames});
+  const std::vector<FrameQuality>& f = q.frames();
+  const auto add = [&](const char* kind, auto test) {
+    std::vector<long> frames;
+    for (std::size_t k = 0; k < f.size(); ++k)
+      if (test(f[k])) frames.push_back(long(k));
+    marks.push_back({kind, std::move(frames)});
+  };
+  if (ground && q.hasSoles()) {
+    add("CoM off the soles", [](const FrameQuality& x) { return !x.supported; });
+    add("skating", [&](const FrameQuality& x) { return x.skateSpeed > kSkating; });
+    add("sole tilted", [&](const FrameQuality& x) { return x.stanceTilt > kTilted; });
+  }
+  add("feet crossed", [](const FrameQuality& x) { return x.feetCrossed; });
+  add("hands crossed", [](const FrameQuality& x) { return x.handsCrossed; });
+  add("faster than a limit", [](const FrameQuality& x) { return x.speedRatio > 1.0 + 1e-9; });
+  return marks;
 }
 
 inline void writeQualityJson(std::ostream& out, const MotionQuality& q) {

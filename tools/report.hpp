@@ -28,6 +28,9 @@ struct Recording {
   std::vector<double> base;    // 7 per frame: x y z qw qx qy qz (floating base only)
   std::vector<double> joints;  // variableCount per frame
   std::vector<double> errors;  // mapped links per frame, degrees
+  // Frames to mark on the timeline, per kind (a recovered jump, an artefact of docs/quality.md),
+  // in order.
+  std::vector<std::pair<std::string, std::vector<long>>> marks;
 };
 
 /// The summary as printed by the command (fixed decimals), shared by the terminal and the page.
@@ -297,6 +300,17 @@ inline void writeData(std::ostream& out, const Model& model, const MappingFile& 
   key("errors");
   j.numbers(r.errors, "%.2f");
   out << ',';
+  key("marks");
+  out << '{';
+  for (std::size_t m = 0; m < r.marks.size(); ++m) {
+    if (m) out << ',';
+    key(r.marks[m].first.c_str());
+    out << '[';
+    for (std::size_t i = 0; i < r.marks[m].second.size(); ++i)
+      out << (i ? "," : "") << r.marks[m].second[i];
+    out << ']';
+  }
+  out << "},";
   key("humanPositions");
   out << '[';
   if (positions) {

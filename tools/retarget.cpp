@@ -302,6 +302,8 @@ int run(const RunOptions& options) {
     std::printf("  wrote %s\n", o.metrics.c_str());
   }
   if (!o.report.empty()) {
+    recording.marks = tools::timelineMarks(quality, summary.recoveredFrames,
+                                           o.offline.contacts || o.offline.balance);
     try {
       writeAtomically(o.report, [&](std::ostream& page) {
         report::writeReport(page, model, file, map, motion, o.robot, o.errorMap, recording, text,

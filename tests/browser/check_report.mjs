@@ -4,6 +4,13 @@
 //  - the summary on the page equals the summary the command printed (link errors, mean,
 //    limit contacts, step time), string for string;
 //  - hovering a plot shows a value, clicking it moves the 3D view to that time;
+//  - the front, side and top views place the camera where they say (ahead of the robot, on its
+//    left, above) and draw different images; with `follow` the camera's centre moves with the
+//    pair;
+//  - the person is drawn at the robot's height (measured from the drawn points) and the page
+//    states the scale;
+//  - the timeline marks one span per run of consecutive frames of each kind in the data (counted
+//    here), and a click on one jumps to its first frame;
 //  - no console error or uncaught exception.
 // Usage: node check_report.mjs REPORT.html RUN.csv RUN.stdout SCREENSHOT_DIR
 import { chromium } from 'playwright-core';
@@ -104,6 +111,67 @@ check(/rad/.test(tip), `hovering a joint plot shows its value ("${tip}")`);
 await page.mouse.click(box.x + box.width * 0.25, box.y + box.height / 2);
 const clicked = await canvasState();
 check(clicked.frame !== moved.frame && clicked.hash !== moved.hash, `a click moves the view (frame ${clicked.frame})`);
+
+// Views: the camera where each button says, and three different images.
+const views = {};
+for (const name of ['front', 'side', 'top']) {
+  await page.click(`#view-${name}`);
+  views[name] = { ...(await canvasState()), ...(await page.evaluate(() => {
+    const r = window.retargetReport, f = r.placement.forward;
+    return { yaw: r.camera.yaw, pitch: r.camera.pitch, heading: Math.atan2(f[1], f[0]) };
+  })) };
+}
+const angle = (a) => Math.atan2(Math.sin(a), Math.cos(a));
+check(Math.abs(angle(views.front.yaw - views.front.heading)) < 1e-9 && views.front.pitch < 0.2,
+      'the front view looks at the robot from ahead');
+check(Math.abs(angle(views.side.yaw - views.side.heading - Math.PI / 2)) < 1e-9 && views.side.pitch < 0.2,
+      'the side view looks from the robot\'s left');
+check(views.top.pitch > 1.5, `the top view looks down (pitch ${views.top.pitch.toFixed(2)} rad)`);
+check(new Set([views.front.hash, views.side.hash, views.top.hash]).size === 3 &&
+      views.top.drawn > 2000, 'the three views draw three different images');
+const follows = await page.evaluate(() => {
+  const r = window.retargetReport, a = r.viewCenter(0), b = r.viewCenter(r.frames - 1);
+  const robotMoved = Math.hypot(...[0, 1].map((i) => r.robotPoints(r.frames - 1)[0][i] - r.robotPoints(0)[0][i]));
+  return { moved: Math.hypot(a[0] - b[0], a[1] - b[1]), robotMoved };
+});
+check(follows.robotMoved < 0.05 || follows.moved > 0.01,
+      `with follow, the camera's centre moves with the pair (${follows.moved.toFixed(3)} m; the robot ${follows.robotMoved.toFixed(3)} m)`);
+await page.click('#view-front');
+
+// Scale: the drawn person's height against the robot's, over the frames, and the caption.
+const heights = await page.evaluate(() => {
+  const r = window.retargetReport;
+  if (!r.placement.hasHuman) return null;
+  let top = -Infinity, bottom = Infinity, rtop = -Infinity, rbottom = Infinity;
+  for (let k = 0; k < r.frames; k += Math.max(1, Math.floor(r.frames / 100))) {
+    for (const q of r.humanPoints(k)) { top = Math.max(top, q[2]); bottom = Math.min(bottom, q[2]); }
+    for (const q of r.robotPoints(k)) { rtop = Math.max(rtop, q[2]); rbottom = Math.min(rbottom, q[2]); }
+  }
+  return { human: top - bottom, robot: rtop - rbottom, scale: r.placement.humanScale,
+           caption: document.getElementById('scale').textContent };
+});
+if (heights) {
+  check(Math.abs(heights.human / heights.robot - 1) < 0.1,
+        `the person is drawn at the robot's height (${heights.human.toFixed(3)} m against ${heights.robot.toFixed(3)} m)`);
+  check(heights.caption.includes(`${heights.scale.toFixed(2)}×`), `the page states the scale ("${heights.caption}")`);
+}
+
+// Timeline marks: one per run of consecutive frames in the page's data, counted here.
+const expectedRuns = await page.evaluate(() => {
+  const marks = JSON.parse(document.getElementById('data').textContent).marks || {};
+  let runs = 0;
+  for (const list of Object.values(marks))
+    for (let i = 0; i < list.length; ++i) if (i === 0 || list[i] !== list[i - 1] + 1) ++runs;
+  return runs;
+});
+const markCount = await page.$$eval('#marks .mark', (m) => m.length);
+check(markCount === expectedRuns, `the timeline marks every run of marked frames (${markCount} of ${expectedRuns})`);
+if (markCount > 0) {
+  const target = await page.$eval('#marks .mark:last-child', (m) => Number(m.dataset.frame));
+  await page.click('#marks .mark:last-child');
+  const at = await page.evaluate(() => window.retargetReport.frame());
+  check(at === target, `a click on a mark jumps to its frame (${at})`);
+}
 
 // Scrubbing: time to draw a frame (printed, for docs/performance.md).
 const perFrame = await page.evaluate(() => {

@@ -97,15 +97,39 @@ const placement = (() => {
   const forward = unit([data.robot.forward[0], data.robot.forward[1], 0]);
   const left = cross([0, 0, 1], forward);
   const r0 = robotPoints(0).bodies[0], h0 = hasHuman ? humanPoints(0)[0] : r0;
-  const gap = 0.45 * (robot.height + human.height) + 0.2;
+  // The person drawn at the robot's height (about the ground under the first frame's pelvis),
+  // so that the two read at one size; the caption states the scale.
+  const humanScale = hasHuman && human.height > 0 ? robot.height / human.height : 1;
+  const gap = 0.9 * robot.height + 0.2;
   return {
     robot: [-r0[0], -r0[1], -robot.z],
-    human: add([-h0[0], -h0[1], -human.z], scale(left, gap)),
-    center: [scale(left, gap / 2)[0], scale(left, gap / 2)[1], 0.45 * Math.max(robot.height, human.height)],
-    extent: Math.max(robot.height, human.height, gap) + 0.5,
-    forward, hasHuman,
+    humanAnchor: [h0[0], h0[1], human.z],
+    human: scale(left, gap),
+    humanScale, robotHeight: robot.height, humanHeight: human.height,
+    height: robot.height,
+    extent: Math.max(robot.height, gap) + 0.5,
+    forward, left, hasHuman,
   };
 })();
+
+/// The person's points at frame k as drawn: scaled to the robot's height, beside the robot.
+function humanDrawn(k) {
+  const h = humanPoints(k);
+  if (!h) return null;
+  const a = placement.humanAnchor, s = placement.humanScale;
+  return h.map((q) => add(scale(sub(q, a), s), placement.human));
+}
+
+/// What the camera looks at on frame k: between the robot's base and the person's pelvis as
+/// drawn (with `follow` on), else the first frame's.
+function viewCenter(k) {
+  const at = (j) => {
+    const r = add(robotPoints(j).bodies[0], placement.robot);
+    const h = placement.hasHuman ? humanDrawn(j)[0] : r;
+    return [(r[0] + h[0]) / 2, (r[1] + h[1]) / 2, 0.45 * placement.height];
+  };
+  return $('follow').checked ? at(k) : at(0);
+}
 
 // ------------------------------------------------------------------ camera and 3D view
 const view = $('view');
@@ -115,6 +139,16 @@ const camera = {
   pitch: 0.25,
   distance: 1.6 * placement.extent,
 };
+const kMaxPitch = 1.55;  // the top view: just short of straight down (the image's up stays defined)
+/// Front (the camera ahead of the robot, looking back at it), side (from the robot's left) or
+/// top.
+function setView(name) {
+  const heading = Math.atan2(placement.forward[1], placement.forward[0]);
+  if (name === 'front') { camera.yaw = heading; camera.pitch = 0.08; }
+  if (name === 'side') { camera.yaw = heading + Math.PI / 2; camera.pitch = 0.08; }
+  if (name === 'top') { camera.yaw = heading; camera.pitch = kMaxPitch; }
+  render();
+}
 
 function project(point, eye, r, u, f, focal, cx, cy) {
   const v = sub(point, eye);
@@ -146,7 +180,7 @@ function drawView(k) {
   if (view.width !== w || view.height !== h) { view.width = w; view.height = h; }
   ctx.fillStyle = '#fbfcfd';
   ctx.fillRect(0, 0, w, h);
-  const c = placement.center;
+  const c = viewCenter(k);
   const dir = [Math.cos(camera.pitch) * Math.cos(camera.yaw), Math.cos(camera.pitch) * Math.sin(camera.yaw), Math.sin(camera.pitch)];
   const eye = add(c, scale(dir, camera.distance));
   const f = unit(sub(c, eye)), r = unit(cross(f, [0, 0, 1])), u = cross(r, f);
@@ -170,11 +204,11 @@ function drawView(k) {
   data.robot.links.forEach((l, i) => {
     lines.push([add(robot.bodies[l.body], shift), add(robot.links[i], shift), errorColour(errorAt(i)), 5]);
   });
-  const human = humanPoints(k);
+  const human = humanDrawn(k);
   if (human) {
     const parents = data.human.parents;
     for (let i = 0; i < segmentCount; ++i)
-      if (parents[i] >= 0) lines.push([add(human[parents[i]], placement.human), add(human[i], placement.human), '#4a6fa5', 4]);
+      if (parents[i] >= 0) lines.push([human[parents[i]], human[i], '#4a6fa5', 4]);
   }
   // Painter's order: the grid first, then far sticks before near ones.
   const drawn = lines.map(([a, b, colour, width], i) => ({ a: P(a), b: P(b), colour, width, grid: i < grid }))
@@ -199,7 +233,7 @@ function drawView(k) {
   label(add(robotTop, add(shift, [0, 0, 0.15])), data.robot.name);
   if (human) {
     const top = human.reduce((a, q) => (q[2] > a[2] ? q : a));
-    label(add(top, add(placement.human, [0, 0, 0.15])), 'human');
+    label(add(top, [0, 0, 0.15]), 'human');
   }
 }
 
@@ -209,7 +243,7 @@ view.addEventListener('pointerup', () => { dragging = null; });
 view.addEventListener('pointermove', (e) => {
   if (!dragging) return;
   camera.yaw -= (e.clientX - dragging.x) * 0.01;
-  camera.pitch = Math.max(-0.2, Math.min(1.45, camera.pitch + (e.clientY - dragging.y) * 0.01));
+  camera.pitch = Math.max(-0.2, Math.min(kMaxPitch, camera.pitch + (e.clientY - dragging.y) * 0.01));
   dragging = { x: e.clientX, y: e.clientY };
   render();
 });
@@ -440,6 +474,50 @@ function summaryTable() {
   }
 }
 
+// ------------------------------------------------------------------ marks on the timeline
+// What the command measured on each frame (recovered jumps, and the artefacts of
+// docs/quality.md), as runs of frames over the slider; a click jumps to a run's first frame.
+const markColours = {
+  'recovered jump': '#6a3fb5', 'CoM off the soles': '#d03020', 'skating': '#e07b00',
+  'sole tilted': '#b08a00', 'feet crossed': '#c2185b', 'hands crossed': '#8e44ad',
+  'faster than a limit': '#00838f',
+};
+const markRuns = [];  // {kind, from, to}
+function buildMarks() {
+  const strip = $('marks'), legend = $('marks-legend');
+  const kinds = Object.keys(data.marks || {});
+  kinds.forEach((kind, row) => {
+    const list = data.marks[kind];
+    if (!list.length) return;
+    for (let i = 0; i < list.length;) {
+      let j = i;
+      while (j + 1 < list.length && list[j + 1] === list[j] + 1) ++j;
+      markRuns.push({ kind, from: list[i], to: list[j], row });
+      i = j + 1;
+    }
+    const item = document.createElement('span');
+    item.className = 'mark-key';
+    item.innerHTML = `<span class="swatch" style="background:${markColours[kind] || '#555'}"></span>${kind} (${list.length} frames)`;
+    legend.appendChild(item);
+  });
+  const rows = Math.max(1, kinds.length), span = Math.max(1, frames - 1);
+  strip.style.height = `${6 * rows}px`;
+  for (const run of markRuns) {
+    const m = document.createElement('span');
+    m.className = 'mark';
+    m.dataset.kind = run.kind;
+    m.dataset.frame = String(run.from);
+    m.style.left = `${(100 * run.from) / span}%`;
+    m.style.width = `max(3px, ${(100 * (run.to - run.from)) / span}%)`;
+    m.style.top = `${6 * run.row}px`;
+    m.style.background = markColours[run.kind] || '#555';
+    m.title = `${run.kind}: frame${run.to > run.from ? `s ${run.from + 1}–${run.to + 1}` : ` ${run.from + 1}`}`;
+    m.addEventListener('click', () => setFrame(run.from));
+    strip.appendChild(m);
+  }
+  if (!markRuns.length) legend.textContent = 'no artefact measured on any frame';
+}
+
 // ------------------------------------------------------------------ playback
 const slider = $('slider');
 let current = 0, playing = false, last = 0, clock = 0;
@@ -482,6 +560,13 @@ window.addEventListener('resize', render);
 
 $('title').textContent = `· ${data.robot.name} ← ${data.input.file.split('/').pop()}`;
 $('subtitle').textContent = `${frames} frames at ${data.input.rate.toFixed(1)} Hz · ${dof} joints · ${linkCount} mapped links · made by retarget ${data.version}`;
+if (placement.hasHuman)
+  $('scale').textContent = `The person is drawn at ${placement.humanScale.toFixed(2)}× life size: ` +
+    `the height the person spans over the recording, ${placement.humanHeight.toFixed(2)} m, drawn as ` +
+    `the robot's, ${placement.robotHeight.toFixed(2)} m.`;
+for (const name of ['front', 'side', 'top']) $(`view-${name}`).addEventListener('click', () => setView(name));
+$('follow').addEventListener('change', render);
+buildMarks();
 summaryTable();
 errorPlot();
 timingHistogram();
@@ -492,4 +577,6 @@ setFrame(0);
 window.retargetReport = {
   frames, joints: dof, setFrame, frame: () => current, ready: true,
   robotPoints: (k) => robotPoints(k).bodies, libraryBodyOrigins: data.robot.bodyOriginsAtFirstFrame,
+  camera, setView, viewCenter, markRuns, placement,
+  humanPoints: (k) => humanDrawn(k),
 };
