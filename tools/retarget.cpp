@@ -73,8 +73,7 @@ RetargetingSummary retargetToCsv(const Model& model, const MappingFile& file, co
           const JointLimits& l = model.variable(v).limits;
           written[v] = std::min(std::max(s[v], l.lower), l.upper);
         }
-        Quaternion q(base.R);
-        if (q.w() < 0) q.coeffs() = -q.coeffs();
+        const Quaternion q = JointCsvWriter::baseQuaternion(base.R);
         writer.write(frame.time, base, written);
         quality.add(frame.time, Pose{q.normalized().toRotationMatrix(), base.p}, written, frame,
                     events.recovered);

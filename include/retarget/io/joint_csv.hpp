@@ -43,6 +43,14 @@ class JointCsvWriter {
     out_ << line_;
   }
 
+  /// The base orientation as the file holds it: the quaternion with w ≥ 0 (q and −q are one
+  /// rotation; the sign is fixed so that files compare).
+  static Quaternion baseQuaternion(const Matrix3& R) {
+    Quaternion q(R);
+    if (q.w() < 0) q.coeffs() = -q.coeffs();
+    return q;
+  }
+
   /// One row; the joints clamped to the model's limits, the base quaternion with w ≥ 0. Throws
   /// on a non-finite value or a joint vector of another size.
   void write(double time, const Pose& base, const Eigen::VectorXd& joints) {
@@ -52,8 +60,7 @@ class JointCsvWriter {
     line_.clear();
     number(time);
     if (model_.floatingBase()) {
-      Quaternion q(base.R);
-      if (q.w() < 0) q.coeffs() = -q.coeffs();
+      const Quaternion q = baseQuaternion(base.R);
       for (const double v : {base.p.x(), base.p.y(), base.p.z(), q.w(), q.x(), q.y(), q.z()}) {
         line_ += ',';
         number(v);
