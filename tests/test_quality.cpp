@@ -373,7 +373,7 @@ TEST_CASE("Quality: the figures from the written CSV equal those from memory", "
   CHECK(a.accelerationSpikes == b.accelerationSpikes);
   // The balance measured from the ground, from the file alone: the CoM over the soles that are
   // down on every frame, no sole on a corner or an edge, no corner sliding 2 mm, none tilted or
-  // in the ground (measured: 343 of 343, 1.2 mm, 0.0°, 0.0 mm).
+  // in the ground (measured: 343 of 343, 1.4 mm, 0.0°, 0.0 mm).
   CHECK(b.supported == b.frames);
   CHECK(b.flight == 0);
   CHECK(b.pointOrEdge == 0);

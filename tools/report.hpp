@@ -6,6 +6,7 @@
 // small), the person's segment positions, per-link errors, limit contacts, step times and the
 // summary, the last as the very strings the command prints.
 
+#include <retarget/constraints/support_polygon.hpp>
 #include <retarget/io/joint_csv.hpp>
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/motion.hpp>
@@ -216,6 +217,30 @@ inline void writeData(std::ostream& out, const Model& model, const MappingFile& 
     out << '}';
   }
   out << "],";
+  // The mapping file's soles: each one's body and its corners in the body's frame.
+  key("soles");
+  out << '[';
+  bool firstSole = true;
+  for (const MappingFile::Foot& foot : file.feet) {
+    const int frame = model.findFrame(foot.frame);
+    if (frame < 0) continue;
+    const Frame& f = model.frame(frame);
+    out << (firstSole ? "" : ",") << '{';
+    firstSole = false;
+    key("body");
+    out << f.body << ',';
+    key("corners");
+    out << '[';
+    for (int c = 0; c < 4; ++c) {
+      // Around the rectangle: (−,−), (+,−), (+,+), (−,+) in the sole's x, y.
+      const double x = (c == 1 || c == 2 ? 0.5 : -0.5) * foot.length;
+      const double y = (c >= 2 ? 0.5 : -0.5) * foot.width;
+      if (c) out << ',';
+      j.vector3(f.body_M_frame.act(foot.offset + Vector3(x, y, 0)));
+    }
+    out << "]}";
+  }
+  out << "],";
   // The library's body origins at the first frame: the browser test checks the page's own
   // forward kinematics against them.
   key("bodyOriginsAtFirstFrame");
@@ -233,6 +258,22 @@ inline void writeData(std::ostream& out, const Model& model, const MappingFile& 
     for (int b = 0; b < model.bodyCount(); ++b) {
       if (b) out << ',';
       j.vector3(data.oMb[b].p);
+    }
+    out << "],";
+    // ... and the soles' corners there (the outlines the page draws).
+    key("soleCornersAtFirstFrame");
+    out << '[';
+    bool first = true;
+    for (const MappingFile::Foot& foot : file.feet) {
+      const int frame = model.findFrame(foot.frame);
+      if (frame < 0) continue;
+      const Sole sole = Sole::make(frame, foot.frame, foot.length, foot.width, foot.offset, "");
+      const Pose pose = sole.pose(model, data);
+      for (const int c : {0, 1, 3, 2}) {  // around the rectangle, as the page draws it
+        out << (first ? "" : ",");
+        first = false;
+        j.vector3(sole.corner(pose, c));
+      }
     }
   }
   out << "]},";

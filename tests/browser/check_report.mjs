@@ -1,5 +1,6 @@
 // The report page in headless Chromium. What it guards:
 //  - the 3D view draws (non-blank pixels) and moves with the frame slider (pixels change);
+//  - the soles' outlines the page draws are the library's sole corners;
 //  - the joint plots list every joint of the CSV the same run wrote, in order;
 //  - the summary on the page equals the summary the command printed (link errors, mean,
 //    limit contacts, step time), string for string;
@@ -86,6 +87,15 @@ const fk = await page.evaluate(() => {
   return { worst, count: theirs.length };
 });
 check(fk.count > 1 && fk.worst < 2e-3, `the page's robot FK matches the library's (${fk.count} bodies, worst ${(1000 * fk.worst).toFixed(3)} mm)`);
+
+// The soles the page outlines, against the library's corners at the first frame.
+const soles = await page.evaluate(() => {
+  const r = window.retargetReport, mine = r.soleCorners(0), theirs = r.librarySoleCorners;
+  let worst = mine.length === theirs.length ? 0 : Infinity;
+  theirs.forEach((q, i) => { if (mine[i]) worst = Math.max(worst, Math.hypot(q[0] - mine[i][0], q[1] - mine[i][1], q[2] - mine[i][2])); });
+  return { worst, count: theirs.length };
+});
+check(soles.worst < 2e-3, `the page's sole outlines match the library's corners (${soles.count / 4} soles, worst ${(1000 * soles.worst).toFixed(3)} mm)`);
 
 // Plots: one per joint, in the CSV's order.
 const plotted = await page.$$eval('.joint-plot', (ds) => ds.map((d) => d.dataset.joint));

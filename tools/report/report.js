@@ -67,7 +67,8 @@ function robotPoints(k) {
     R[i] = Ri;
   }
   const links = data.robot.links.map((l) => add(p[l.body], mulRv(R[l.body], l.p)));
-  return { bodies: p, links };
+  const soles = (data.robot.soles || []).map((s) => s.corners.map((q) => add(p[s.body], mulRv(R[s.body], q))));
+  return { bodies: p, links, soles };
 }
 
 function humanPoints(k) {
@@ -204,6 +205,13 @@ function drawView(k) {
   data.robot.links.forEach((l, i) => {
     lines.push([add(robot.bodies[l.body], shift), add(robot.links[i], shift), errorColour(errorAt(i)), 5]);
   });
+  // The soles' outlines: dark where every corner is within 2 mm of the ground (the quality's
+  // band), light otherwise.
+  for (const corners of robot.soles) {
+    const down = corners.every((q) => q[2] + shift[2] <= 0.002);
+    for (let c = 0; c < 4; ++c)
+      lines.push([add(corners[c], shift), add(corners[(c + 1) % 4], shift), down ? '#303846' : '#9aa3b5', 2]);
+  }
   const human = humanDrawn(k);
   if (human) {
     const parents = data.human.parents;
@@ -577,6 +585,7 @@ setFrame(0);
 window.retargetReport = {
   frames, joints: dof, setFrame, frame: () => current, ready: true,
   robotPoints: (k) => robotPoints(k).bodies, libraryBodyOrigins: data.robot.bodyOriginsAtFirstFrame,
+  soleCorners: (k) => robotPoints(k).soles.flat(), librarySoleCorners: data.robot.soleCornersAtFirstFrame || [],
   camera, setView, viewCenter, markRuns, placement,
   humanPoints: (k) => humanDrawn(k),
 };
