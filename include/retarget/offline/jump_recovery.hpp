@@ -15,6 +15,7 @@
 #include "retarget/lie/so3.hpp"
 #include "retarget/retargeting/human_frame.hpp"
 #include "retarget/retargeting/link_map.hpp"
+#include "retarget/retargeting/stream_recovery.hpp"
 
 namespace retarget {
 
@@ -34,15 +35,6 @@ inline double largestSegmentTurn(const LinkMap& map, const HumanFrame& a, const 
 inline double segmentTurn(int segment, const HumanFrame& a, const HumanFrame& b) {
   if (segment < 0 || segment >= a.segmentCount() || segment >= b.segmentCount()) return 0.0;
   return a.orientations[segment].angularDistance(b.orientations[segment]);
-}
-
-/// Σ w_i θ_i² / 2 over the mapped links at the retargeter's current output.
-template <class R>
-double errorPotential(R& rt) {
-  const Eigen::VectorXd& theta = rt.trackingErrors();
-  double sum = 0;
-  for (int i = 0; i < theta.size(); ++i) sum += 0.5 * rt.linkWeight(i) * theta[i] * theta[i];
-  return sum;
 }
 
 /// Frees the feet of an offline retargeter from FootContact and CenterOfMassSupport, for a

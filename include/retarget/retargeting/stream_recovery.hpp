@@ -42,6 +42,16 @@ struct StreamRecoveryOptions {
   double gain = 0.8;  // the fresh posture is taken below gain × the stepped error potential
 };
 
+/// Σ w_i θ_i² / 2 over the mapped links at a retargeter's current posture: what a posture
+/// solved afresh is judged by against the stepped one (here and in offline/jump_recovery.hpp).
+template <class R>
+double errorPotential(R& rt) {
+  const Eigen::VectorXd& theta = rt.trackingErrors();
+  double sum = 0;
+  for (int i = 0; i < theta.size(); ++i) sum += 0.5 * rt.linkWeight(i) * theta[i] * theta[i];
+  return sum;
+}
+
 template <class R>
 class StreamRecovery {
  public:
@@ -122,18 +132,10 @@ class StreamRecovery {
     for (int i = 0; i < rt.linkCount(); ++i) previous_[std::size_t(i)] = rt.targetOrientation(i);
   }
 
-  /// Σ w_i θ_i² / 2 over the mapped links at the retargeter's current posture.
-  static double potential(R& rt) {
-    const Eigen::VectorXd& theta = rt.trackingErrors();
-    double sum = 0;
-    for (int i = 0; i < theta.size(); ++i) sum += 0.5 * rt.linkWeight(i) * theta[i] * theta[i];
-    return sum;
-  }
-
   /// The fresh solve on the shadow; whether its posture is better under rt's own targets.
   bool solveAfresh(R& rt, const HumanFrame& frame) noexcept {
     try {
-      const double stepped = potential(rt);
+      const double stepped = errorPotential(rt);
       shadow_.setConfiguration(rt.basePose(), rt.jointPositions());
       if (isFailure(shadow_.restart(frame))) return false;
       goalBase_ = shadow_.basePose();
@@ -141,7 +143,7 @@ class StreamRecovery {
       savedBase_ = rt.basePose();
       savedJoints_ = rt.jointPositions();
       rt.setConfiguration(goalBase_, goalJoints_);
-      const double fresh = potential(rt);
+      const double fresh = errorPotential(rt);
       rt.setConfiguration(savedBase_, savedJoints_);
       return fresh < options_.gain * stepped;
     } catch (...) {  // bad targets: restart refused them; keep streaming as stepped
