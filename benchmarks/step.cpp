@@ -14,6 +14,7 @@
 
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
+#include "retarget/constraints/sole_free_axis.hpp"
 #include "retarget/model/urdf.hpp"
 #include "retarget/qp/damped_least_squares.hpp"
 #include "retarget/retargeting/retargeter.hpp"
@@ -139,7 +140,7 @@ struct Sole {
 std::vector<Sole> solesOf(const std::string& robot) {
   if (robot == "icub")
     return {{"l_sole", 0.12, 0.06, Vector3::Zero()}, {"r_sole", 0.12, 0.06, Vector3::Zero()}};
-  if (robot == "humanoid")
+  if (robot == "humanoid" || robot == "humanoid_pitch_ankles")
     return {{"l_sole", 0.16, 0.08, Vector3::Zero()}, {"r_sole", 0.16, 0.08, Vector3::Zero()}};
   if (robot == "atlas")
     return {{"l_foot", 0.24, 0.12, Vector3(0.0426, 0.0017, -0.07645)},
@@ -154,9 +155,10 @@ void balanceBenchmark(benchmark::State& state, const Robot& robot) {
   TargetStream stream(model, map, /*inPlace=*/true);
   FootContact contact(model);
   CenterOfMassSupport support(model);
-  for (const Sole& s : solesOf(robot.name)) {
-    contact.addFoot(s.frame, s.length, s.width, s.offset);
-    support.addFoot(s.frame, s.length, s.width, s.offset);
+  for (const Sole& s : solesOf(robot.name)) {  // the free axis as the offline loop finds it
+    const SoleFreeAxis free = soleFreeAxis(model, s.frame, s.length);
+    contact.setFreeAxis(contact.addFoot(s.frame, s.length, s.width, s.offset), free);
+    support.setFreeAxis(support.addFoot(s.frame, s.length, s.width, s.offset), free);
   }
   Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, FootContact,
              CenterOfMassSupport>
@@ -211,6 +213,16 @@ const bool registered = [] {
           ->UseManualTime()
           ->Unit(benchmark::kMicrosecond);
   }
+  // The humanoid with pitch-only ankles: soles that rest on an edge (balance only).
+  const Robot pitchOnly{"humanoid_pitch_ankles",
+                        test::sourceDir() / "models/retarget_humanoid_pitch_ankles.urdf",
+                        Base::Floating, mappedLinksOf("humanoid")};
+  add<LogMap, TreeOrDense<ActiveSet>>("step/" + pitchOnly.name, pitchOnly);
+  benchmark::RegisterBenchmark(
+      ("step/" + pitchOnly.name + "/balance").c_str(),
+      [pitchOnly](benchmark::State& st) { balanceBenchmark(st, pitchOnly); })
+      ->UseManualTime()
+      ->Unit(benchmark::kMicrosecond);
   return true;
 }();
 

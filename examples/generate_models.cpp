@@ -1,4 +1,5 @@
-// Writes the project's own models (the parametric human and the humanoid robot) as URDF files.
+// Writes the project's own models (the parametric human, the humanoid robot, and the humanoid
+// with pitch-only ankles) as URDF files.
 //   retarget_generate_models OUTDIR [--height M] [--mass KG]
 // Without options it writes the defaults committed under models/.
 
@@ -51,8 +52,15 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  // The humanoid again with ankles that pitch only: soles its ankles cannot hold flat.
+  retarget::HumanoidParameters pitchOnly;
+  pitchOnly.ankleRoll = false;
+  pitchOnly.name = "retarget_humanoid_pitch_ankles";
   const bool ok =
       write(dir + "/retarget_human.urdf", retarget::writeUrdf(retarget::humanDescription(human))) &&
-      write(dir + "/retarget_humanoid.urdf", retarget::writeUrdf(retarget::humanoidDescription()));
+      write(dir + "/retarget_humanoid.urdf",
+            retarget::writeUrdf(retarget::humanoidDescription())) &&
+      write(dir + "/retarget_humanoid_pitch_ankles.urdf",
+            retarget::writeUrdf(retarget::humanoidDescription(pitchOnly)));
   return ok ? 0 : 1;
 }

@@ -17,7 +17,9 @@
 #include "allocation_counter.hpp"
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
+#include "retarget/constraints/sole_free_axis.hpp"
 #include "retarget/generators/human_motion.hpp"
+#include "retarget/generators/humanoid.hpp"
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
@@ -26,6 +28,7 @@
 #include "retarget/offline/retarget_motion.hpp"
 #include "retarget/offline/stance_detector.hpp"
 #include "retarget/quality/ground_support.hpp"
+#include "retarget/quality/motion_quality.hpp"
 #include "retarget/retargeting/retargeter.hpp"
 #include "robot_motion.hpp"
 #include "support.hpp"
@@ -618,6 +621,17 @@ TEST_CASE("Mapping files: feet", "[balance]") {
   CHECK_THROWS_WITH(
       parseMapping(head + "feet:\n  left: {frame: l_sole, size: [0.1, -1]}\n", "f.yaml"),
       Catch::Contains("'size' must be > 0"));
+  // The free axis: found from the joints unless named.
+  CHECK(m.feet[0].freeAxis == "auto");
+  CHECK(parseMapping(head + "feet:\n  left: {frame: l_sole, size: [0.1, 0.05], free_axis: roll}\n",
+                     "f.yaml")
+            .feet[0]
+            .freeAxis == "roll");
+  CHECK_THROWS_WITH(
+      parseMapping(head + "feet:\n  left: {frame: l_sole, size: [0.1, 0.05], free_axis: yaw}\n",
+                   "f.yaml"),
+      Catch::Contains("f.yaml:6") &&
+          Catch::Contains("free_axis: expected auto, none, roll or pitch, got 'yaw'"));
   // The offline defaults (what `retarget run` turns on for this robot unasked).
   const std::string feet = "feet:\n  left: {frame: l_sole, size: [0.1, 0.05]}\n";
   const MappingFile o = parseMapping(
@@ -761,6 +775,234 @@ TEST_CASE("Offline loop: contacts and balance on the shipped humanoid", "[balanc
                         robot, bare, map, motion, 0.0,
                         [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o),
                     Catch::Contains("feet"));
+}
+
+// ------------------------------------------------------------------ soles a robot cannot hold flat
+// What it guards: the free axis is found from the joints (none for full ankles, roll for
+// pitch-only ankles, pitch for roll-only ones); with both feet down and the legs spread by the
+// targets, pitch-only ankles rest the soles on their inner edges, which neither slide nor
+// leave the ground, with no corner in it and every step Ok (held flat instead, as before, the
+// same steps fail); a sole then held flat turns back flat about that edge; and the offline
+// loop on the generated pitch-only humanoid keeps every step Ok, with the CoM over the corners
+// on the ground on every frame, measured from the output by MotionQuality.
+
+namespace {
+
+Model pitchOnlyAnkles() {  // the generator's (committed as models/, checked in test_generators)
+  return loadUrdf((test::sourceDir() / "models/retarget_humanoid_pitch_ankles.urdf").string(),
+                  Base::Floating);
+}
+
+/// Targets from the robot's own posture `s` (base upright, 0.9 m up).
+HumanFrame postureTargets(const Model& model, const LinkMap& map, const Eigen::VectorXd& s) {
+  Data data(model);
+  forwardKinematics(model, data, Pose{Matrix3::Identity(), Vector3(0, 0, 0.9)}, s);
+  HumanFrame frame(static_cast<int>(map.segments.size()));
+  for (const MappedLink& link : map.links) {
+    const Frame& f = model.frame(model.frameIndex(link.robotLink));
+    frame.orientations[link.segment] = Quaternion(Matrix3(data.oMb[f.body].R * f.body_M_frame.R));
+  }
+  return frame;
+}
+
+struct EdgeRun {
+  int ok = 0;
+  double innerSlip = 0, innerHighest = 0, lowest = 0, outerLowest = 1e9;
+  double heldTilt = 0;  // the left sole's tilt after it was held flat (rad)
+};
+
+/// Both feet anchored with the legs spread by `spread` of hip roll each, then 1 s of targets
+/// that sway the spread by ±0.1 rad and bend the knees (then, with `holdLeft`, 1 s more with
+/// the left sole held flat); the inner edges' corners (computed here from the 16 × 8 cm sole
+/// rectangles) measured against where they were after the first step.
+EdgeRun spreadLegs(const Model& model, SoleFreeAxis free, double spread, bool holdLeft = false) {
+  const LinkMap map = test::selfMap(model);
+  FootContact contact = soles(model);
+  contact.setFreeAxis(0, free);
+  contact.setFreeAxis(1, free);
+  Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), contact);
+  const auto posture = [&](double roll, double knee) {
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(model.variableCount());
+    for (const char* side : {"l_", "r_"}) {
+      s[model.variableIndex(std::string(side) + "hip_roll")] = roll;
+      s[model.variableIndex(std::string(side) + "hip_pitch")] = 0.5 * knee;
+      s[model.variableIndex(std::string(side) + "knee")] = knee;
+      s[model.variableIndex(std::string(side) + "ankle_pitch")] = -0.5 * knee;
+    }
+    return postureTargets(model, map, s);
+  };
+  Data data(model);
+  const int frames[] = {model.frameIndex("l_sole"), model.frameIndex("r_sole")};
+  const auto corner = [&](int foot, double x, double y) {
+    return updateFramePlacement(model, data, frames[foot]).act(Vector3(x, y, 0));
+  };
+  // Standing spread, the lowest corners on the ground, and the feet anchored there.
+  rt.initialize(posture(spread, 0.0));
+  Eigen::VectorXd spreadPosture = Eigen::VectorXd::Zero(model.variableCount());
+  spreadPosture[model.variableIndex("l_hip_roll")] = spread;
+  spreadPosture[model.variableIndex("r_hip_roll")] = spread;
+  Pose base = Pose::identity();
+  forwardKinematics(model, data, base, spreadPosture);
+  double lowest = 1e9;
+  for (int foot = 0; foot < 2; ++foot)
+    for (const double x : {-0.08, 0.08})
+      for (const double y : {-0.04, 0.04}) lowest = std::min(lowest, corner(foot, x, y).z());
+  base.p.z() = -lowest;
+  rt.setConfiguration(base, spreadPosture);
+  for (int foot = 0; foot < 2; ++foot) {
+    rt.constraint<FootContact>().setStance(foot, false);
+    rt.constraint<FootContact>().setStance(foot, true);
+  }
+  rt.setTargets(posture(spread, 0.0));
+  EdgeRun run;
+  run.ok += rt.step(0.01) == Status::Ok;
+  // The inner edge: the left sole's −y side, the right sole's +y side.
+  const auto inner = [](int foot) { return foot == 0 ? -0.04 : 0.04; };
+  forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+  std::array<Vector3, 4> start;
+  for (int foot = 0; foot < 2; ++foot)
+    for (int e = 0; e < 2; ++e)
+      start[std::size_t(2 * foot + e)] = corner(foot, e ? 0.08 : -0.08, inner(foot));
+  for (int k = 1; k < (holdLeft ? 200 : 100); ++k) {
+    if (k == 100) rt.constraint<FootContact>().setHeldFlat(0, true);
+    const double t = 0.01 * k;
+    rt.setTargets(posture(spread + 0.1 * std::sin(2 * kPi * t), 0.3 * (1 - std::cos(2 * kPi * t))));
+    run.ok += rt.step(0.01) == Status::Ok;
+    forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+    for (int foot = 0; foot < 2; ++foot) {
+      for (int e = 0; e < 2; ++e) {
+        const Vector3 c = corner(foot, e ? 0.08 : -0.08, inner(foot));
+        run.innerSlip =
+            std::max(run.innerSlip, (c - start[std::size_t(2 * foot + e)]).head<2>().norm());
+        run.innerHighest = std::max(run.innerHighest, c.z());
+        const double outer = corner(foot, e ? 0.08 : -0.08, -inner(foot)).z();
+        if (k < 100) run.outerLowest = std::min(run.outerLowest, outer);
+        run.lowest = std::min({run.lowest, c.z(), outer});
+      }
+    }
+  }
+  run.heldTilt = std::acos(std::min(1.0, updateFramePlacement(model, data, frames[0]).R(2, 2)));
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("Soles a robot cannot hold flat: the free axis from the joints", "[balance]") {
+  const Model full = humanoid(), pitchOnly = pitchOnlyAnkles();
+  for (const char* sole : {"l_sole", "r_sole"}) {
+    CHECK(soleFreeAxis(full, sole, 0.16) == SoleFreeAxis::None);
+    CHECK(soleFreeAxis(pitchOnly, sole, 0.16) == SoleFreeAxis::Roll);
+  }
+  ModelDescription rollOnly = humanoidDescription();
+  for (JointDescription& j : rollOnly.joints)
+    if (j.name.find("ankle_pitch") != std::string::npos) j.type = JointType::Fixed;
+  CHECK(soleFreeAxis(buildModel(rollOnly, Base::Floating), "l_sole", 0.16) == SoleFreeAxis::Pitch);
+  CHECK_THROWS_WITH(soleFreeAxis(full, "l_toe", 0.16), Catch::Contains("l_toe"));
+}
+
+TEST_CASE("Soles a robot cannot hold flat: spread legs rest the soles on their inner edges",
+          "[balance]") {
+  const Model model = pitchOnlyAnkles();
+  const EdgeRun edges = spreadLegs(model, SoleFreeAxis::Roll, 0.25);
+  const EdgeRun flat = spreadLegs(model, SoleFreeAxis::None, 0.25);
+  std::printf(
+      "pitch-only ankles, legs spread 0.25 rad: on edges %d of 100 steps Ok, inner edges slid "
+      "%.4f mm and rose %.4f mm, lowest corner %.4f mm, outer corners %.1f mm up; held flat "
+      "%d of 100 Ok\n",
+      edges.ok, 1000 * edges.innerSlip, 1000 * edges.innerHighest, 1000 * edges.lowest,
+      1000 * edges.outerLowest, flat.ok);
+  CHECK(edges.ok == 100);
+  CHECK(edges.innerSlip < 5e-6);
+  CHECK(edges.innerHighest < 1e-4);
+  CHECK(edges.lowest > -1e-4);
+  CHECK(edges.outerLowest > 0.005);  // on the edge: at 0.25 − 0.1 rad, 8 cm × sin 0.15 = 12 mm
+  CHECK(flat.ok < 50);               // a sole held flat by a pitch-only ankle: the steps fail
+  // Held flat (the foot the CoM is to be over alone), the left sole turns back flat about its
+  // inner edge, which stays where it was, as the pelvis moves over it.
+  const EdgeRun held = spreadLegs(model, SoleFreeAxis::Roll, 0.25, true);
+  std::printf("left sole then held flat: tilt %.3f deg, inner edges slid %.4f mm, %d of 200 Ok\n",
+              held.heldTilt * 180 / kPi, 1000 * held.innerSlip, held.ok);
+  CHECK(held.ok == 200);
+  CHECK(held.heldTilt < 0.5 * kPi / 180);
+  CHECK(held.innerSlip < 5e-4);
+  CHECK(held.lowest > -1e-4);
+}
+
+namespace {
+
+struct PitchOnlyRun {
+  RetargetingSummary summary;
+  ClipQuality ground;  // measured from the output postures (quality/, not the constraints)
+};
+
+/// The offline loop with contacts and balance on the pitch-only humanoid, with the shipped
+/// humanoid's mapping file (its feet's free axis set to `freeAxis`).
+PitchOnlyRun pitchOnlyRun(const Motion& motion, const std::string& freeAxis) {
+  const Model model = pitchOnlyAnkles();
+  MappingFile file = loadMapping((test::sourceDir() / "configs/retarget_humanoid.yaml").string());
+  for (MappingFile::Foot& foot : file.feet) foot.freeAxis = freeAxis;
+  const LinkMap map = resolveMapping(file, model, motion);
+  std::vector<SoleRectangle> soles;
+  for (const MappingFile::Foot& f : file.feet)
+    soles.push_back({model.frameIndex(f.frame), f.length, f.width, f.offset});
+  MotionQuality quality(model, QualitySetup::from(model, map, soles));
+  OfflineOptions o;
+  o.contacts = o.balance = true;
+  PitchOnlyRun run;
+  run.summary = retargetMotion<LogMap>(
+      model, file, map, motion, 0.0,
+      [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
+        quality.add(f.time, base, s, f);
+      },
+      o);
+  run.ground = quality.clip();
+  return run;
+}
+
+void printPitchOnly(const char* clip, const PitchOnlyRun& edges, const PitchOnlyRun& flat) {
+  std::printf(
+      "pitch-only humanoid, %s, balance: %ld of %ld steps not Ok (held flat: %ld); CoM over the "
+      "corners on the ground %ld of %ld frames, %ld on a point or edge, skating %.2f mm, "
+      "penetration %.2f mm; mean link error %.2f deg\n",
+      clip, edges.summary.notOk, long(edges.summary.stepMicros.size()), flat.summary.notOk,
+      edges.ground.supported, edges.ground.frames, edges.ground.pointOrEdge,
+      1000 * edges.ground.skate, 1000 * edges.ground.penetration,
+      edges.summary.meanOverLinks() * 180 / kPi);
+}
+
+}  // namespace
+
+TEST_CASE("Soles a robot cannot hold flat: the offline loop on the pitch-only humanoid",
+          "[balance]") {
+  const Motion motion = ProceduralHumanMotion{}.record(4.0, 100.0);
+  const PitchOnlyRun edges = pitchOnlyRun(motion, "auto"), flat = pitchOnlyRun(motion, "none");
+  printPitchOnly("procedural person 4 s", edges, flat);
+  CHECK(edges.summary.soleFreeAxes ==
+        std::vector<SoleFreeAxis>{SoleFreeAxis::Roll, SoleFreeAxis::Roll});
+  CHECK(edges.summary.notOk == 0);
+  CHECK(edges.ground.supported == edges.ground.frames);
+  CHECK(edges.ground.skate < 0.002);
+  CHECK(edges.ground.penetration < 0.001);
+  // (The procedural person keeps its feet under its hips: held flat, the soles hold as well;
+  // the spread legs above and 02_01 below are where an edge is needed.)
+  CHECK(flat.summary.notOk == 0);
+}
+
+TEST_CASE("Soles a robot cannot hold flat: CMU 02_01 onto the pitch-only humanoid",
+          "[balance][data]") {
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping 02_01 onto the pitch-only humanoid");
+    return;
+  }
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/02_01.bvh").string());
+  const PitchOnlyRun edges = pitchOnlyRun(motion, "auto"), flat = pitchOnlyRun(motion, "none");
+  printPitchOnly("02_01", edges, flat);
+  CHECK(edges.summary.notOk == 0);
+  CHECK(edges.ground.supported == edges.ground.frames);
+  CHECK(edges.ground.pointOrEdge == 0);
+  CHECK(edges.ground.skate < 0.002);
+  CHECK(edges.ground.penetration < 0.001);
+  CHECK(flat.summary.notOk > long(edges.summary.stepMicros.size()) / 2);
 }
 
 // Balance on real data (docs/balance.md): CMU 05_14_daz (a hopping dance), 10_02_daz (a kick) and

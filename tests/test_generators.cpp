@@ -39,6 +39,11 @@ TEST_CASE("committed models are the generators' output", "[generators]") {
         writeUrdf(humanDescription()));
   CHECK(readFile(test::sourceDir() / "models/retarget_humanoid.urdf") ==
         writeUrdf(humanoidDescription()));
+  HumanoidParameters pitchOnly;
+  pitchOnly.ankleRoll = false;
+  pitchOnly.name = "retarget_humanoid_pitch_ankles";
+  CHECK(readFile(test::sourceDir() / "models/retarget_humanoid_pitch_ankles.urdf") ==
+        writeUrdf(humanoidDescription(pitchOnly)));
 }
 
 TEST_CASE("URDF writer round-trips a description", "[generators][urdf]") {

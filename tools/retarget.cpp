@@ -290,6 +290,13 @@ int run(const RunOptions& options) {
     }
   if (!levelling.empty())
     std::printf("  feet levelled where the person stands:%s of weight\n", levelling.c_str());
+  for (std::size_t i = 0; i < summary.soleFreeAxes.size() && i < file.feet.size(); ++i)
+    if (summary.soleFreeAxes[i] != SoleFreeAxis::None && (o.offline.contacts || o.offline.balance))
+      std::printf(
+          "  %s sole: the ankle does not %s it; it rests on an edge while the other foot "
+          "is down, flat when it bears the weight alone\n",
+          file.feet[i].side.c_str(),
+          summary.soleFreeAxes[i] == SoleFreeAxis::Roll ? "roll" : "pitch");
   if (o.offline.smooth > 0)
     std::printf("  smoothing: minimum jerk over %.3f s; %ld joint references spike-limited\n",
                 o.offline.smooth, summary.spikes);

@@ -8,9 +8,11 @@
 //
 // The ground is the world's x–y plane. Feet are named sole frames with a rectangle
 // (length along the sole's x, width along its y) centred on the frame; setStance() says which
-// feet bear weight (per tick, noexcept). With no foot in stance there is no support to keep the
-// CoM over and the rows are inactive (a robot in flight); a polygon too small for the margin
-// makes the rows infeasible, which the retargeter then relaxes (lowest priority last).
+// feet bear weight (per tick, noexcept). A sole with a free axis (setFreeAxis: one that may
+// rest on an edge) counts the corners it rests on, those within Sole::kResting of its lowest. With
+// no foot in stance there is no support to keep the CoM over and the rows are inactive (a robot in
+// flight); a polygon too small for the margin makes the rows infeasible, which the retargeter then
+// relaxes (lowest priority last).
 //
 // A CoM already outside the polygon (the support just shrank: a foot lifted, or the host named
 // a smaller support to move the weight to) is brought back in at the return speed v
@@ -65,6 +67,14 @@ class CenterOfMassSupport {
     return static_cast<int>(feet_.size()) - 1;
   }
 
+  /// The axis sole `foot` may turn about (then it supports by the corners it rests on);
+  /// set-up; false for an unknown index.
+  bool setFreeAxis(int foot, SoleFreeAxis axis) noexcept {
+    if (foot < 0 || foot >= footCount()) return false;
+    feet_[static_cast<std::size_t>(foot)].sole.free = axis;
+    return true;
+  }
+
   /// Which feet bear weight from the next step on (false for an unknown index).
   bool setStance(int foot, bool stance) noexcept {
     if (foot < 0 || foot >= static_cast<int>(feet_.size())) return false;
@@ -114,18 +124,19 @@ class CenterOfMassSupport {
     // The corners of each sole on the ground (in the ground plane, each pose computed once);
     // the support is the hull of the stance soles', the feet on the ground that of all.
     std::array<std::array<Eigen::Vector2d, 4>, kMaxFeet> soleCorners;
+    std::array<int, kMaxFeet> resting{};
     for (std::size_t f = 0; f < feet_.size(); ++f) {
       if (!feet_[f].stance && !feet_[f].contact) continue;
       const Pose sole = feet_[f].sole.pose(c.model, c.data);
-      for (int k = 0; k < 4; ++k)
-        soleCorners[f][static_cast<std::size_t>(k)] = feet_[f].sole.corner(sole, k).head<2>();
+      resting[f] = feet_[f].sole.restingCorners(sole, soleCorners[f].data());
     }
     std::array<Eigen::Vector2d, 4 * kMaxFeet> points;
     const auto gather = [&](bool contactToo) {
       int n = 0;
       for (std::size_t f = 0; f < feet_.size(); ++f)
         if (feet_[f].stance || (contactToo && feet_[f].contact))
-          for (const Eigen::Vector2d& q : soleCorners[f]) points[static_cast<std::size_t>(n++)] = q;
+          for (std::size_t k = 0; k < 4 && static_cast<int>(k) < resting[f]; ++k)
+            points[static_cast<std::size_t>(n++)] = soleCorners[f][k];
       return n;
     };
     const int stanceCorners = gather(false);

@@ -27,8 +27,18 @@
 // ground is put down at a pace the joint velocity limits allow — a correction in one step
 // could make the rows infeasible, and then relaxed.
 //
+// A sole with a free axis (setFreeAxis: an ankle that pitches and does not roll, say; see
+// sole_free_axis.hpp) cannot be held flat by its ankle, only by turning the whole leg. While
+// another foot is down it may rest on an edge: its rotation about the free axis is not held
+// (five equality rows), and once it has turned beyond kEdgeTurn it rolls about its lowest edge
+// along that axis, whose middle is held where the flat sole would have it, with the opposite
+// edge's corners kept above the ground (two inequality rows). Nearer level it turns about its
+// centre, its lowest corner held on the ground, so that it may roll either way. A free-axis
+// sole alone on the ground, or one the host holds flat (setHeldFlat: the foot the CoM is to be
+// over alone, since an edge is no support), is turned flat about that edge.
+//
 // Rows, fixed at construction: per foot 6 equality rows (held phases; 0·ν = 0 in swing) and 4
-// inequality rows (swing; 0·ν ≤ 0 otherwise).
+// inequality rows (swing, or an edge's corners; 0·ν ≤ 0 otherwise).
 // setStance() and release() are noexcept, per tick; a foot that becomes a stance foot is
 // anchored on the next step.
 
@@ -59,6 +69,9 @@ class FootContact {
   static constexpr double kLevel = 0.005;      // rad: tilt under which a landing sole is put down
   static constexpr double kFunnel = 0.5;       // the swing funnel's slope (see above)
   static constexpr double kLiftTimeout = 0.2;  // s: a lift-off held longer goes to swing
+  // rad: a free-axis sole turned further than this about its free axis rolls about an edge
+  static constexpr double kEdgeTurn = 0.01;
+  static constexpr double kFlattenRate = 1.0;  // rad/s: a free-axis sole turned flat off an edge
 
   enum class Phase { Landing, Down, Lifting, Swing };
 
@@ -93,6 +106,22 @@ class FootContact {
     f.stance = stance;
     return true;
   }
+  /// The axis sole `foot` may turn about while another foot is down (None: held flat, the
+  /// default; soleFreeAxis() finds it from the model). Set-up; false for an unknown index.
+  bool setFreeAxis(int foot, SoleFreeAxis axis) noexcept {
+    if (foot < 0 || foot >= footCount()) return false;
+    feet_[static_cast<std::size_t>(foot)].sole.free = axis;
+    return true;
+  }
+  /// Whether a free-axis sole is held flat even while another foot is down (per tick; false by
+  /// default; false for an unknown index).
+  bool setHeldFlat(int foot, bool flat) noexcept {
+    if (foot < 0 || foot >= footCount()) return false;
+    feet_[static_cast<std::size_t>(foot)].heldFlat = flat;
+    return true;
+  }
+  const Sole& sole(int foot) const { return feet_[static_cast<std::size_t>(foot)].sole; }
+
   /// Swing at once, with no lift-off: for a posture solved afresh, where the foot is held
   /// nowhere (false for an unknown index).
   bool release(int foot) noexcept {
@@ -136,7 +165,11 @@ class FootContact {
     p.d.segment(firstEqualityRow, equalityRows()).setZero();
     const double K = std::min(gain_, 1.0 / c.dt);
     int down = 0;  // feet that bear the weight while a landing one is levelled in the air
-    for (const Foot& foot : feet_) down += foot.phase == Phase::Down;
+    int held = 0;  // feet on the ground or at it: another lets a free-axis sole rest on an edge
+    for (const Foot& foot : feet_) {
+      down += foot.phase == Phase::Down;
+      held += foot.phase != Phase::Swing;
+    }
     for (std::size_t i = 0; i < feet_.size(); ++i) {
       Foot& foot = feet_[i];
       const int row = firstRow + kRowsPerFoot * static_cast<int>(i);
@@ -158,7 +191,8 @@ class FootContact {
       if (foot.phase == Phase::Swing)
         swingRows(foot, sole, c.dt, p, row);
       else
-        heldRows(foot, sole, K, down > (foot.phase == Phase::Down), p, equality);
+        heldRows(foot, sole, K, c.dt, down > (foot.phase == Phase::Down), held > 1, p, equality,
+                 row);
     }
   }
 
@@ -170,49 +204,99 @@ class FootContact {
 
   struct Foot {
     Sole sole;
-    bool stance = true, anchored = false;
+    bool stance = true, anchored = false, heldFlat = false;
     Phase phase = Phase::Landing;
     bool grounded = false;  // down, level and on the ground at the last step's start
     double lifting = 0.0;   // s since the lift-off
     Pose anchor;
   };
 
-  /// Landing, down or lifting: the sole's 6-D velocity held to its target's correction.
+  /// Landing, down or lifting: the sole's 6-D velocity held to its target's correction (5-D
+  /// for a free-axis sole that may rest on an edge, with 2 inequality rows on the other edge).
   /// `othersDown`: another foot bears the weight (else a landing sole pivots on its lowest
-  /// corner: a robot with no foot down has nothing else to stand on).
-  void heldRows(Foot& foot, const Pose& sole, double K, bool othersDown, QpProblem& p,
-                int equality) noexcept {
-    if (!foot.anchored) {  // flat on the ground, where it is, facing where it faces
-      const Vector3 x = sole.R.col(0);
-      foot.anchor.R = axisAngle(Vector3::UnitZ(), std::atan2(x.y(), x.x()));
-      foot.anchor.p = Vector3(sole.p.x(), sole.p.y(), 0.0);
+  /// corner: a robot with no foot down has nothing else to stand on); `othersHeld`: another
+  /// foot is on the ground or at it (a free-axis sole may then rest on an edge).
+  void heldRows(Foot& foot, const Pose& sole, double K, double dt, bool othersDown, bool othersHeld,
+                QpProblem& p, int equality, int row) noexcept {
+    const Sole& s = foot.sole;
+    const bool freeAxis = s.free != SoleFreeAxis::None;
+    const bool relaxed = freeAxis && othersHeld && !foot.heldFlat;
+    const Vector3 axis = s.free == SoleFreeAxis::Pitch ? Vector3::UnitY() : Vector3::UnitX();
+    if (!foot.anchored) foot.anchor.R = flatFacing(sole);
+    // The sole's turn about its free axis from the anchor's orientation; the orientation held:
+    // the anchor's, turned as far for a sole that may rest on an edge.
+    double turn = 0.0;
+    if (freeAxis) {
+      const Eigen::Quaterniond q(Matrix3(foot.anchor.R.transpose() * sole.R));
+      turn = 2.0 * std::atan2(q.vec().dot(axis), q.w());
+    }
+    const Matrix3 held = relaxed ? Matrix3(foot.anchor.R * axisAngle(axis, turn)) : foot.anchor.R;
+    // The point held still: the centre, or the middle of the lowest edge along the free axis
+    // when the sole has turned about it beyond kEdgeTurn (it rolls about that edge).
+    Vector3 pivot = Vector3::Zero();
+    if (freeAxis && std::abs(turn) > kEdgeTurn) {
+      const Vector3 across = Vector3::UnitX() + Vector3::UnitY() - axis;
+      const double half = 0.5 * (s.free == SoleFreeAxis::Pitch ? s.length : s.width);
+      pivot = ((sole.R * across).z() > 0.0 ? -half : half) * across;
+    }
+    const Vector3 pivotAt = sole.p + sole.R * pivot;
+    if (!foot.anchored) {  // flat on the ground where the pivot is, facing where it faces
+      foot.anchor.p = pivotAt - foot.anchor.R * pivot;
+      foot.anchor.p.z() = 0.0;
       foot.anchored = true;
     }
-    // The centre's height that puts the lowest corner at `corner` (flat: the centre at it).
-    const double centreOverLowest = sole.p.z() - foot.sole.lowestCorner(sole);
-    const double tilt = std::acos(std::clamp(sole.R(2, 2), -1.0, 1.0));
+    const double lowest = s.lowestCorner(sole);
+    const double tilt = std::acos(std::clamp(held.col(2).dot(sole.R.col(2)), -1.0, 1.0));
     if (foot.phase == Phase::Landing && (tilt <= kLevel || !othersDown)) foot.phase = Phase::Down;
-    foot.grounded = foot.phase == Phase::Down && tilt <= kLevel &&
-                    std::abs(foot.sole.lowestCorner(sole)) <= kGroundedSlack;
-    Vector3 target = foot.anchor.p;
-    switch (foot.phase) {
-      case Phase::Landing:  // turned flat in the air, its lowest corner just above the ground
-        target.z() = centreOverLowest + kHover;
-        break;
-      case Phase::Lifting:
-        target.z() = centreOverLowest + kClearance;
-        break;
-      default:  // down: the lowest corner on the ground (flat: the centre at 0), not in it
-        target.z() = std::max(0.0, centreOverLowest);
-    }
+    foot.grounded =
+        foot.phase == Phase::Down && tilt <= kLevel && std::abs(lowest) <= kGroundedSlack;
+    // The pivot's height that puts the lowest corner at the phase's height.
+    Vector3 target = foot.anchor.p + foot.anchor.R * pivot;
+    target.z() = std::max(0.0, pivotAt.z() - lowest);
+    if (foot.phase == Phase::Landing) target.z() += kHover;  // turned flat just above the ground
+    if (foot.phase == Phase::Lifting) target.z() += kClearance;
     Eigen::Matrix<double, 6, 1> y;
-    y.head<3>() = K * (target - sole.p);
-    y.tail<3>() = K * log(foot.anchor.R * sole.R.transpose());
-    const double speed = y.head<3>().norm(), turn = y.tail<3>().norm();
+    y.head<3>() = K * (target - pivotAt);
+    const double speed = y.head<3>().norm();
     if (speed > maxSpeed_) y.head<3>() *= maxSpeed_ / speed;
-    if (turn > maxTurnRate_) y.tail<3>() *= maxTurnRate_ / turn;
-    p.C.middleRows<6>(equality) = jacobian_;
+    p.C.middleRows<3>(equality) = jacobian_.topRows<3>();
+    if (!pivot.isZero())
+      p.C.middleRows<3>(equality).noalias() -= hat(sole.R * pivot) * jacobian_.bottomRows<3>();
+    const Vector3 rotation = K * log(held * sole.R.transpose());
+    if (relaxed) {  // the turn about the free axis left out: the other two axes' rows
+      const Vector3 u = sole.R * (Vector3::UnitX() + Vector3::UnitY() - axis), w = sole.R.col(2);
+      y[3] = u.dot(rotation);
+      y[4] = w.dot(rotation);
+      y[5] = 0.0;
+      const double turnRate = y.segment<2>(3).norm();
+      if (turnRate > maxTurnRate_) y.segment<2>(3) *= maxTurnRate_ / turnRate;
+      p.C.row(equality + 3) = u.transpose() * jacobian_.bottomRows<3>();
+      p.C.row(equality + 4) = w.transpose() * jacobian_.bottomRows<3>();
+    } else {
+      // A free-axis sole is turned flat by the whole leg: at a pace the body can follow.
+      const double cap = freeAxis ? kFlattenRate : maxTurnRate_;
+      y.tail<3>() = rotation;
+      const double turnRate = rotation.norm();
+      if (turnRate > cap) y.tail<3>() *= cap / turnRate;
+      p.C.middleRows<3>(equality + 3) = jacobian_.bottomRows<3>();
+    }
     p.d.segment<6>(equality) = y;
+    if (pivot.isZero()) return;
+    // On an edge: the opposite edge's corners stay above the ground after the step.
+    int k = 0;
+    for (int c = 0; c < 4; ++c) {
+      const Vector3 r = s.cornerOffset(sole, c);
+      if ((sole.R.transpose() * r).dot(pivot) > 0.0) continue;  // on the pivot's edge
+      p.A.row(row + k) = -(jacobian_.row(2) + r.y() * jacobian_.row(3) - r.x() * jacobian_.row(4));
+      p.b[row + k] = (sole.p.z() + r.z()) / dt;
+      ++k;
+    }
+  }
+
+  /// Flat, facing where the sole's x axis points.
+  static Matrix3 flatFacing(const Pose& sole) {
+    const Vector3 x = sole.R.col(0);
+    return axisAngle(Vector3::UnitZ(), std::atan2(x.y(), x.x()));
   }
 
   /// Swing: per corner g = z − (1 − kFunnel) h − kFunnel kClearance ≥ 0 after the step (h the

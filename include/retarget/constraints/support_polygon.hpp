@@ -3,6 +3,10 @@
 // offline loop's measurements share. A sole is a rectangle (length along its frame's x, width
 // along y) centred `offset` from a URDF link's frame; the support polygon is the convex hull of
 // the stance soles' corners in the ground plane (world x–y).
+//
+// A sole whose ankle cannot turn it about one of its axes (a leg with an ankle pitch and no
+// roll, say) has that axis free: it may rest on an edge along that axis, and then only the
+// edge's corners bear weight.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -15,10 +19,19 @@
 
 namespace retarget {
 
+/// The axis a sole may turn about while it bears weight: none (held flat), its x axis (roll:
+/// it rests on a long edge) or its y axis (pitch: on a short edge, toe or heel).
+enum class SoleFreeAxis { None, Roll, Pitch };
+
 struct Sole {
+  // m: a corner this close to the sole's lowest one bears weight with it (the band the
+  // measurements count as down)
+  static constexpr double kResting = 0.002;
+
   int frame = 0;
   double length = 0, width = 0;
   Vector3 offset = Vector3::Zero();  // the sole's centre in the frame
+  SoleFreeAxis free = SoleFreeAxis::None;
 
   /// A sole on frame `frame` (named `frameName` in messages); throws naming `owner` on a bad
   /// size or offset.
@@ -48,6 +61,35 @@ struct Sole {
     double lowest = corner(pose, 0).z();
     for (int c = 1; c < 4; ++c) lowest = std::min(lowest, corner(pose, c).z());
     return lowest;
+  }
+
+  /// The corners (ground plane) that bear weight at `pose`, into out[0, 4); returns their
+  /// count. A flat-held sole bears on all four; one with a free axis on those within kResting
+  /// of its lowest corner (an edge, or all four when it is level).
+  int restingCorners(const Pose& pose, Eigen::Vector2d* out) const {
+    const double lowest = free == SoleFreeAxis::None ? 0.0 : lowestCorner(pose);
+    int n = 0;
+    for (int c = 0; c < 4; ++c) {
+      const Vector3 q = corner(pose, c);
+      if (free == SoleFreeAxis::None || q.z() <= lowest + kResting) out[n++] = q.head<2>();
+    }
+    return n;
+  }
+
+  /// Whether the sole rests on the ground at `pose` (its weight-bearing corners within
+  /// `tolerance` of z = 0): all four corners, or for a sole with a free axis the two of an edge
+  /// along it.
+  bool rests(const Pose& pose, double tolerance) const {
+    bool down[4];
+    for (int c = 0; c < 4; ++c) down[c] = corner(pose, c).z() < tolerance;
+    switch (free) {
+      case SoleFreeAxis::Roll:  // a long edge: corners of one y side (bit 1)
+        return (down[0] && down[1]) || (down[2] && down[3]);
+      case SoleFreeAxis::Pitch:  // a short edge: corners of one x side (bit 0)
+        return (down[0] && down[2]) || (down[1] && down[3]);
+      default:
+        return down[0] && down[1] && down[2] && down[3];
+    }
   }
 };
 

@@ -1,7 +1,7 @@
 #pragma once
 // The project's own humanoid robot: an iCub-like layout with 32 revolute joints (torso 3,
-// neck 3, arms 2 × 7, legs 2 × 6), massless frames on the soles, hands and head (IMU), link
-// names in the iCub style so that the shipped mapping reads like a real one.
+// neck 3, arms 2 × 7, legs 2 × 6; 30 with pitch-only ankles), massless frames on the soles, hands
+// and head (IMU), link names in the iCub style so that the shipped mapping reads like a real one.
 //
 // Axes are chosen so that a positive angle is the same anatomical motion on both sides
 // (flexion, abduction, internal rotation); the mirrored side then has negative axes, as real
@@ -20,6 +20,9 @@ struct HumanoidParameters {
   double height = 1.04;  // m, iCub's height
   double mass = 33.0;    // kg
   std::string name = "retarget_humanoid";
+  // false: the ankles pitch only (the roll joint becomes fixed, the link names stay), as on
+  // robots whose soles cannot be held flat when the legs spread
+  bool ankleRoll = true;
 };
 
 inline ModelDescription humanoidDescription(const HumanoidParameters& p = {}) {
@@ -119,8 +122,11 @@ inline ModelDescription humanoidDescription(const HumanoidParameters& p = {}) {
                    effort);
     build.revolute(s + "ankle_pitch", s + "lower_leg", s + "ankle_1", translation(0, 0, -shank * h),
                    -Vector3::UnitY(), -0.7, 0.5, legs, effort);
-    build.revolute(s + "ankle_roll", s + "ankle_1", s + "foot", Pose::identity(),
-                   -y * Vector3::UnitX(), -0.4, 0.4, legs, effort);
+    if (p.ankleRoll)
+      build.revolute(s + "ankle_roll", s + "ankle_1", s + "foot", Pose::identity(),
+                     -y * Vector3::UnitX(), -0.4, 0.4, legs, effort);
+    else
+      build.fixed(s + "ankle_fixed", s + "ankle_1", s + "foot", Pose::identity());
     build.fixed(s + "sole_fixed", s + "foot", s + "sole", translation(0, 0, -ankleZ * h));
   }
   return d;

@@ -29,6 +29,9 @@
 //   feet:                          # balance and contacts (retarget run --balance --contacts)
 //     left:  {frame: l_sole, size: [0.12, 0.06]}         # sole frame, length × width (m)
 //     right: {frame: r_foot, size: [0.2, 0.1], offset: [0.04, 0, -0.08], human: RightFoot}
+//                                  # free_axis: the axis the ankle cannot turn the sole about,
+//                                  # on which it may rest on an edge: auto (found from the
+//                                  # joints, the default), none, roll or pitch
 //   offline: {contacts: true, balance: true, base_position: true, smooth: 0.05}
 //                                  # what `retarget run` turns on for this robot unasked
 //                                  # (its flags add to these; all off by default)
@@ -97,6 +100,7 @@ struct MappingFile {
     double length = 0, width = 0;
     Vector3 offset = Vector3::Zero();
     int line = 0;
+    std::string freeAxis = "auto";  // auto, none, roll or pitch
   };
   std::vector<Foot> feet;
   bool removeTurning = true;  // fixed base only
@@ -329,7 +333,7 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
     for (const char* side : {"left", "right"}) {
       const YAML::Node f = feet[side];
       if (!f) continue;
-      y.onlyKeys(f, {"frame", "size", "offset", "human"}, std::string("feet.") + side);
+      y.onlyKeys(f, {"frame", "size", "offset", "human", "free_axis"}, std::string("feet.") + side);
       MappingFile::Foot foot;
       foot.side = side;
       foot.line = y.line(f);
@@ -346,6 +350,13 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
       }
       foot.human = f["human"] ? y.text(f["human"], "human")
                               : std::string(side == std::string("left") ? "LeftFoot" : "RightFoot");
+      if (f["free_axis"]) {
+        foot.freeAxis = y.text(f["free_axis"], "free_axis");
+        if (foot.freeAxis != "auto" && foot.freeAxis != "none" && foot.freeAxis != "roll" &&
+            foot.freeAxis != "pitch")
+          y.fail(f["free_axis"],
+                 "free_axis: expected auto, none, roll or pitch, got '" + foot.freeAxis + "'");
+      }
       m.feet.push_back(foot);
     }
   }

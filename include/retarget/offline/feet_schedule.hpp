@@ -68,7 +68,7 @@ inline PersonStance personStance(const Motion& motion, const MappingFile& file,
 class RobotFeet {
  public:
   // m: a sole whose corners are all this low is down (one corner down holds nothing up: it is
-  // a landing or lifting sole, not support)
+  // a landing or lifting sole, not support); one with a free axis, the corners of an edge
   static constexpr double kGrounded = 0.002;
 
   RobotFeet(const PersonStance& person, int feet, bool scheduled)
@@ -84,13 +84,10 @@ class RobotFeet {
     for (int i = 0; i < feet_; ++i) {
       const Sole& foot = soles[std::size_t(i)];
       const Pose sole = foot.pose(model, data);
-      double highest = -std::numeric_limits<double>::infinity();
-      for (int c = 0; c < 4; ++c) {
-        const Vector3 corner = foot.corner(sole, c);
-        corners_[std::size_t(i)][std::size_t(c)] = corner.head<2>();
-        highest = std::max(highest, corner.z());
-      }
-      grounded[std::size_t(i)] = highest < kGrounded;
+      ContactSchedule::Corners& corners = corners_[std::size_t(i)];
+      const int resting = foot.restingCorners(sole, corners.data());
+      for (int c = resting; c < 4; ++c) corners[std::size_t(c)] = corners[0];  // the same hull
+      grounded[std::size_t(i)] = foot.rests(sole, kGrounded);
     }
     schedule_.update(person_.stance[k].data(), person_.liftingSoon[k].data(), com.head<2>(),
                      corners_.data(), interval, grounded.data());
@@ -111,10 +108,14 @@ class RobotFeet {
     return scheduled_ ? schedule_.support(foot) : stance(k, foot);
   }
 
-  /// Frame k's feet on the retargeter's FootContact and CenterOfMassSupport.
+  /// Frame k's feet on the retargeter's FootContact and CenterOfMassSupport. A foot the CoM
+  /// is to be over alone is held flat (an edge is no support).
   template <class R>
   void applyTo(R& rt, std::size_t k) const {
+    int supporting = 0;
+    for (int i = 0; i < feet_; ++i) supporting += support(k, i);
     for (int i = 0; i < feet_; ++i) {
+      rt.template constraint<FootContact>().setHeldFlat(i, supporting == 1 && support(k, i));
       rt.template constraint<FootContact>().setStance(i, contact(k, i));
       rt.template constraint<CenterOfMassSupport>().setStance(i, support(k, i));
       rt.template constraint<CenterOfMassSupport>().setContact(i, stance(k, i));

@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include "retarget/constraints/support_polygon.hpp"
 #include "retarget/lie/so3.hpp"
 
 namespace retarget {
@@ -99,6 +100,9 @@ struct RetargetingSummary {
   // 0: left as calibrated) and the frames of weight it was measured over.
   std::vector<double> footLevelling;
   std::vector<long> footLevellingFrames;
+  // Per foot of the mapping file: the axis its sole may rest on an edge about (the ankle cannot
+  // turn it; None: held flat).
+  std::vector<SoleFreeAxis> soleFreeAxes;
 };
 
 }  // namespace retarget

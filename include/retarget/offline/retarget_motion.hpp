@@ -39,6 +39,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   const RetargeterOptions options =
       offlineRetargeterOptions(model, file, motion, offline, sum.baseScale);
   const OfflineFeet feet(model, file, motion, offline);
+  for (const Sole& sole : feet.soles) sum.soleFreeAxes.push_back(sole.free);
   const PersonStance person =
       personStance(motion, file, feet.segments, feet.count(), offline.preview);
   LinkMap levelled = map;

@@ -10,6 +10,7 @@
 
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
+#include "retarget/constraints/sole_free_axis.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/offline/options.hpp"
@@ -86,8 +87,9 @@ inline RetargeterOptions offlineRetargeterOptions(const Model& model, const Mapp
   return options;
 }
 
-/// The mapping file's feet: the robot's soles, the person's foot segments, and the constraints
-/// that hold them (feet added only when the offline options ask for contacts or balance).
+/// The mapping file's feet: the robot's soles (with the axis the ankle cannot turn them about,
+/// soleFreeAxis), the person's foot segments, and the constraints that hold them (feet added
+/// only when the offline options ask for contacts or balance).
 struct OfflineFeet {
   std::vector<Sole> soles;
   std::array<int, StanceDetector::kMaxFeet> segments{-1, -1, -1, -1};
@@ -106,11 +108,19 @@ struct OfflineFeet {
       if (frame < 0)
         throw Error(at + ": robot '" + model.name() + "' has no link '" + f.frame + "'");
       soles.push_back(Sole::make(frame, f.frame, f.length, f.width, f.offset, at));
+      soles.back().free = f.freeAxis == "auto"    ? soleFreeAxis(model, f.frame, f.length)
+                          : f.freeAxis == "roll"  ? SoleFreeAxis::Roll
+                          : f.freeAxis == "pitch" ? SoleFreeAxis::Pitch
+                                                  : SoleFreeAxis::None;
       segments[i] = motion.findSegment(f.human);
       if (segments[i] < 0)
         throw Error(at + ": the motion has no segment '" + f.human + "' (set 'human')");
-      if (offline.contacts) contact.addFoot(f.frame, f.length, f.width, f.offset);
-      if (offline.balance) support.addFoot(f.frame, f.length, f.width, f.offset);
+      if (offline.contacts)
+        contact.setFreeAxis(contact.addFoot(f.frame, f.length, f.width, f.offset),
+                            soles.back().free);
+      if (offline.balance)
+        support.setFreeAxis(support.addFoot(f.frame, f.length, f.width, f.offset),
+                            soles.back().free);
     }
     if (offline.balance) support.setReturnSpeed(offline.transferSpeed);
   }
