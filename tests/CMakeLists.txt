@@ -34,7 +34,9 @@ target_compile_definitions(retarget_tests PRIVATE
 set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS -O0)
 
 include(Catch)
-catch_discover_tests(retarget_tests)
+# --warn NoTests: a name ctest mangles (CMake splits names at ";") fails instead of running
+# nothing and passing.
+catch_discover_tests(retarget_tests EXTRA_ARGS --warn NoTests)
 
 # Build and packaging checks (every header on its own, find_package from an install, a
 # compile-time rejection): compile-only properties, skipped by the sanitizer build, which

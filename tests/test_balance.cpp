@@ -296,7 +296,7 @@ TEST_CASE("Foot contact: stance feet stay put, flat on the ground", "[balance]")
   CHECK(without.slip > 0.01);
 }
 
-TEST_CASE("Foot contact: a swing foot does not sink; touchdown flattens it", "[balance]") {
+TEST_CASE("Foot contact: a swing foot does not sink, touchdown flattens it", "[balance]") {
   const Model model = humanoid();
   const LinkMap map = test::selfMap(model);
   Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));

@@ -185,7 +185,7 @@ TEST_CASE("FK of rotations only: the same rotations and axes, positions untouche
   }
 }
 
-TEST_CASE("CoM equals the mass-weighted sum over links; its Jacobian matches differences",
+TEST_CASE("CoM equals the mass-weighted sum over links, its Jacobian matches differences",
           "[kinematics][com]") {
   for (const auto& robot : test::allRobots()) {
     CAPTURE(robot.name);

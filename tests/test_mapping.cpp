@@ -495,7 +495,7 @@ TEST_CASE("Robots from CMU clips, one step per frame: against the static optimum
   }
 }
 
-TEST_CASE("retargetMotion: velocity limits hold between frames; --converge trades them for fit",
+TEST_CASE("retargetMotion: velocity limits hold between frames, --converge trades them for fit",
           "[mapping]") {
   // Guards the velocity limits over whole frames in the offline loop (design.md §5: a Python IK
   // tool overshot them 27×), the summary's count of frames that exceed them, and what

@@ -58,7 +58,7 @@ std::string errorOf(const ModelDescription& d) {
 
 }  // namespace
 
-TEST_CASE("fixed joints merge into bodies; every link stays a named frame", "[model]") {
+TEST_CASE("fixed joints merge into bodies, every link stays a named frame", "[model]") {
   const Model model = buildModel(smallRobot(), Base::Fixed);
   CHECK(model.bodyCount() == 3);   // base, l1 (+tip), l2
   CHECK(model.frameCount() == 4);  // every link
@@ -80,7 +80,7 @@ TEST_CASE("fixed joints merge into bodies; every link stays a named frame", "[mo
   CHECK_THROWS_WITH(model.frameIndex("nope"), Contains("small.urdf") && Contains("'nope'"));
 }
 
-TEST_CASE("mimic joints share their leader's variable; limits intersect", "[model]") {
+TEST_CASE("mimic joints share their leader's variable, limits intersect", "[model]") {
   const Model model = buildModel(smallRobot(), Base::Floating);
   CHECK(model.nv() == 7);
   const Body& b = model.body(2);

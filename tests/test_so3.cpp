@@ -92,7 +92,7 @@ void checkErrorMapBasics(double expectedNorm(double)) {
 
 }  // namespace
 
-TEST_CASE("hat and vee are inverse; sk keeps the skew part", "[lie]") {
+TEST_CASE("hat and vee are inverse, sk keeps the skew part", "[lie]") {
   rc::prop("vee(hat(w)) = w, hat(w) v = w × v", [] {
     auto rng = rngFromRapidCheck();
     const Vector3 w = randomUnitVector(rng) * uniformIn(rng, 0, 10);

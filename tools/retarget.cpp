@@ -262,11 +262,12 @@ int run(const RunOptions& options) {
         "%ld frames stopped at the cap of %d\n",
         summary.frames > 1 ? double(summary.settleIterations) / double(summary.frames - 1) : 0.0,
         summary.unsettled, RetargeterOptions{}.settleIterations);
-  std::printf("  joint velocity limits: exceeded between %ld of %ld frames%s\n",
+  std::printf("  joint velocity limits: exceeded between %ld of %ld frames%s%s\n",
               summary.velocityExceeded, summary.frames > 0 ? summary.frames - 1 : 0,
               summary.velocityExceeded > 0 && o.offline.converge
                   ? " (--converge: the closest fit, not what the robot can follow in time)"
-                  : "");
+                  : "",
+              summary.recoveredFrames.empty() ? "" : " (the recovered jumps not counted)");
   if (!summary.jumpFrames.empty()) {
     std::printf(
         "  jumps: %zu frames where a segment turned more than %.0f deg (the base's %.0f deg) "

@@ -34,9 +34,13 @@ class MotionMetrics {
     sum_.limitContacts.assign(model.variableCount(), 0);
   }
 
-  /// A fresh solve (a recovered jump) moved the feet: stance phases start again from the next
-  /// frame, so that the jump is not counted as a stance foot's slip.
-  void restartStancePhases() { std::fill(wasStance_.begin(), wasStance_.end(), 0); }
+  /// The frame about to be observed was solved afresh (a recovered jump, marked in the output):
+  /// the step into it is a discontinuity, not counted against the velocity limits, and stance
+  /// phases start again from the next frame, so that it is not counted as a stance foot's slip.
+  void solvedAfresh() {
+    std::fill(wasStance_.begin(), wasStance_.end(), 0);
+    afresh_ = true;
+  }
 
   /// Frame k as written: the base pose, the joints s, the link errors (rad), the velocity
   /// limits and the interval since frame k − 1 (unused at k = 0), the feet's stance.
@@ -47,7 +51,7 @@ class MotionMetrics {
       sum_.errorSum[i] += errors[i];
       sum_.errorMax[i] = std::max(sum_.errorMax[i], errors[i]);
     }
-    if (k > 0) {
+    if (k > 0 && !afresh_) {
       bool exceeded = false;
       for (int v = 0; v < model_.variableCount(); ++v)
         exceeded = exceeded || std::abs(s[v] - previous_[v]) >
@@ -55,6 +59,7 @@ class MotionMetrics {
       sum_.velocityExceeded += exceeded;
     }
     previous_ = s;
+    afresh_ = false;
     for (int v = 0; v < model_.variableCount(); ++v)
       sum_.limitContacts[v] += model_.variable(v).limits.touches(s[v]);
     if (!soles_.empty()) observeFeet(k, base, s, feet);
@@ -97,6 +102,7 @@ class MotionMetrics {
   const std::vector<Sole>& soles_;
   RetargetingSummary& sum_;
   Eigen::VectorXd previous_;
+  bool afresh_ = false;  // the frame observed next was solved afresh
   std::vector<char> wasStance_;
   std::vector<Vector3> touchdown_;
 };

@@ -90,6 +90,7 @@ struct RetargetingSummary {
   double baseScale = 0;  // with base position tracking: the leg-length ratio used (else 0)
   // Frames whose written joints moved faster than a joint velocity limit (the constraint's,
   // overrides included) since the frame before: 0 unless `converge` (or smoothing) lets them.
+  // A frame solved afresh (recoveredFrames) is a marked discontinuity and not counted.
   long velocityExceeded = 0;
   // With converge: settle iterations over all frames, and frames whose settle reached its cap.
   long settleIterations = 0, unsettled = 0;

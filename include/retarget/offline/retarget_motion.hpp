@@ -94,7 +94,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
         if (recoverFromJump(rt, frame, offline.recoveryGain, [](auto& r) { releaseFeet(r); })) {
           sum.recoveredFrames.push_back(long(k));
           events.recovered = true;
-          metrics.restartStancePhases();
+          metrics.solvedAfresh();
           if (offline.contacts) placeOnGround(rt, model, feet.soles, false);
           reanchorFeet(rt);
           // The constraints then hold on this very frame: the feet put down level.
