@@ -9,10 +9,12 @@
 // The ground is the world's x–y plane. Feet are named sole frames with a rectangle
 // (length along the sole's x, width along its y) centred on the frame; setStance() says which
 // feet bear weight (per tick, noexcept). A sole with a free axis (setFreeAxis: one that may
-// rest on an edge) counts the corners it rests on, those within Sole::kResting of its lowest. With
-// no foot in stance there is no support to keep the CoM over and the rows are inactive (a robot in
-// flight); a polygon too small for the margin makes the rows infeasible, which the retargeter then
-// relaxes (lowest priority last).
+// rest on an edge) counts the corners it rests on, those within Sole::kResting of its lowest;
+// while the stance soles rest on an edge only (a free-axis sole still being turned flat), the
+// CoM is kept over all the feet on the ground instead. With no foot in stance there is no
+// support to keep the CoM over and the rows are inactive (a robot in flight); a polygon too
+// small for the margin makes the rows infeasible, which the retargeter then relaxes (lowest
+// priority last).
 //
 // A CoM already outside the polygon (the support just shrank: a foot lifted, or the host named
 // a smaller support to move the weight to) is brought back in at the return speed v
@@ -141,11 +143,21 @@ class CenterOfMassSupport {
     };
     const int stanceCorners = gather(false);
     hullSize_ = convexHull(points.data(), stanceCorners, hull_.data());
+    const int groundCorners = gather(true);
+    if (hullSize_ < 3 && stanceCorners > 0) {
+      // The stance soles rest on an edge (a free-axis sole still being turned flat): the CoM
+      // stays over all the feet on the ground until the edge is a sole.
+      hullSize_ = convexHull(points.data(), groundCorners, hull_.data());
+      if (hullSize_ < 3) return;
+      const Vector3 com = centerOfMass(c.model, c.data);
+      centerOfMassJacobian(c.model, c.data, jacobian_);
+      writeRows(c, p, firstRow, hull_.data(), hullSize_, com);
+      return;
+    }
     if (hullSize_ < 3) return;  // no support (in flight): nothing to keep the CoM over
     const Vector3 com = centerOfMass(c.model, c.data);
     centerOfMassJacobian(c.model, c.data, jacobian_);
     writeRows(c, p, firstRow, hull_.data(), hullSize_, com);
-    const int groundCorners = gather(true);
     if (groundCorners == stanceCorners) return;  // no contact-only foot: the same hull
     std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> outer;
     const int size = convexHull(points.data(), groundCorners, outer.data());
