@@ -44,7 +44,7 @@ struct SummaryText {
   std::string meanOverLinks;
   long contacts = 0;
   std::vector<std::pair<std::string, long>> top;  // the joints longest on a limit (≤ 5)
-  std::string median, p99;
+  std::string median, p99, max;
   std::size_t steps = 0;
   long notOk = 0;
 };
@@ -417,6 +417,9 @@ inline void writeData(std::ostream& out, const Model& model, const MappingFile& 
   out << ',';
   key("p99");
   j.string(s.p99);
+  out << ',';
+  key("max");
+  j.string(s.max);
   out << ',';
   key("steps");
   out << s.steps << ',';

@@ -122,6 +122,7 @@ report::SummaryText summaryText(const Model& model, const LinkMap& map,
   if (!times.empty()) {
     t.median = report::fixed(times[times.size() / 2], 1);
     t.p99 = report::fixed(times[std::min(times.size() - 1, times.size() * 99 / 100)], 1);
+    t.max = report::fixed(times.back(), 1);
   }
   t.notOk = s.notOk;
   return t;
@@ -142,8 +143,9 @@ void printSummary(const Model& model, const Motion& motion, const report::Summar
     std::printf("%s %s (%ld)", i == 0 ? ":" : ",", t.top[i].first.c_str(), t.top[i].second);
   std::printf("\n");
   if (t.steps > 0)
-    std::printf("  step time: median %s us, p99 %s us over %zu steps; %ld steps not ok\n",
-                t.median.c_str(), t.p99.c_str(), t.steps, t.notOk);
+    std::printf(
+        "  step time: median %s us, p99 %s us, max %s us over %zu steps; %ld steps not ok\n",
+        t.median.c_str(), t.p99.c_str(), t.max.c_str(), t.steps, t.notOk);
 }
 
 /// The calibration posture's departures from the mapping's listed joints.

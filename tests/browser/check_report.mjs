@@ -29,7 +29,7 @@ const baseColumns = header[1] === 'base_x' ? 8 : 1;
 const joints = header.slice(baseColumns);
 const printed = readFileSync(stdoutPath, 'utf8').split('\n');
 const linkRows = [];
-let inLinks = false, meanOverLinks = null, contacts = null, median = null, p99 = null;
+let inLinks = false, meanOverLinks = null, contacts = null, median = null, p99 = null, max = null;
 for (const line of printed) {
   if (/^\s+robot link\s+human segment/.test(line)) { inLinks = true; continue; }
   const mean = line.match(/mean over links: (\S+) deg/);
@@ -37,8 +37,8 @@ for (const line of printed) {
   if (inLinks) { const f = line.trim().split(/\s+/); if (f.length === 4) linkRows.push(f); }
   const c = line.match(/joint-limit contacts: (\d+) joint-frames/);
   if (c) contacts = c[1];
-  const t = line.match(/step time: median (\S+) us, p99 (\S+) us/);
-  if (t) { median = t[1]; p99 = t[2]; }
+  const t = line.match(/step time: median (\S+) us, p99 (\S+) us, max (\S+) us/);
+  if (t) { median = t[1]; p99 = t[2]; max = t[3]; }
 }
 
 const browser = await chromium.launch({
@@ -109,7 +109,7 @@ check(JSON.stringify(pageLinks) === JSON.stringify(linkRows) && linkRows.length 
 const cell = (key) => page.$eval(`#summary td[data-key="${key}"]`, (td) => td.textContent);
 check((await cell('mean error over links')) === `${meanOverLinks} deg`, `mean over links ${meanOverLinks} deg`);
 check((await cell('joint-limit contacts')).startsWith(`${contacts} joint-frames`), `limit contacts ${contacts}`);
-check((await cell('step time')).startsWith(`median ${median} us, p99 ${p99} us`), `step time median ${median} us, p99 ${p99} us`);
+check((await cell('step time')).startsWith(`median ${median} us, p99 ${p99} us, max ${max} us`), `step time median ${median} us, p99 ${p99} us, max ${max} us`);
 
 // Hover shows a value; a click moves the view to that time.
 const plot = await page.$('.joint-plot canvas');

@@ -464,7 +464,7 @@ function summaryTable() {
     ['error map', data.input.errorMap],
     ['mean error over links', `${s.meanOverLinks} deg`],
     ['joint-limit contacts', `${s.contacts} joint-frames` + (s.top.length ? ': ' + s.top.map(([n, c]) => `${n} (${c})`).join(', ') : '')],
-    ['step time', `median ${s.median} us, p99 ${s.p99} us over ${s.steps} steps`],
+    ['step time', `median ${s.median} us, p99 ${s.p99} us, max ${s.max} us over ${s.steps} steps`],
     ['steps not ok', `${s.notOk}`],
   ];
   const table = $('summary');
