@@ -22,6 +22,7 @@ add_executable(retarget_tests
   test_quality.cpp
   test_calibration.cpp
   test_recovery.cpp
+  test_limb_order.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})

@@ -124,12 +124,18 @@ TEST_CASE("Calibration posture: CMU rest poses onto iCub", "[calibration][data]"
   const Model model =
       loadUrdf((test::sharedData() / "robots/icub/iCubGazeboV2_5.urdf").string(), Base::Floating);
   MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
+  // The calibration alone: without LimbOrder, which would hold the feet apart whatever the
+  // calibration.
+  OfflineOptions calibrationOnly;
+  calibrationOnly.limbOrder = false;
   const auto crossedFeet = [&](const Motion& motion, const LinkMap& map) {
     MotionQuality quality(model, QualitySetup::from(model, map, {}));
-    retargetMotion<LogMap>(model, file, map, motion, 0.0,
-                           [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
-                             quality.add(f.time, base, s, f);
-                           });
+    retargetMotion<LogMap>(
+        model, file, map, motion, 0.0,
+        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
+          quality.add(f.time, base, s, f);
+        },
+        calibrationOnly);
     return quality.clip().feetCrossed;
   };
   const Motion spread = readBvh((test::sharedData() / "motions/bvh/02_01.bvh").string());

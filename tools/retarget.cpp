@@ -3,7 +3,7 @@
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
 //                [--max-jump RAD] [--converge] [--metrics quality.json] [--no-jump-recovery]
-//                [--no-foot-levelling]
+//                [--no-foot-levelling] [--no-limb-order]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
@@ -372,7 +372,7 @@ void usage() {
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
       "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
       "               [--max-jump RAD] [--converge] [--metrics quality.json]\n"
-      "               [--no-jump-recovery] [--no-foot-levelling]\n"
+      "               [--no-jump-recovery] [--no-foot-levelling] [--no-limb-order]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -418,6 +418,8 @@ int main(int argc, char** argv) {
           o.offline.recoverJumps = false;
         else if (args[i] == "--no-foot-levelling")
           o.offline.levelFeet = false;
+        else if (args[i] == "--no-limb-order")
+          o.offline.limbOrder = false;
         else if (args[i] == "--base-position")
           o.offline.basePosition = true;
         else if (args[i] == "--smooth" || args[i] == "--max-jump") {

@@ -53,6 +53,9 @@ struct OfflineOptions {
   // hold the feet as they stand. With contacts or balance only: without them the floating base
   // is not held to the ground, and the feet follow the person's as calibrated.
   bool levelFeet = true;
+  // LimbOrder: the hands and the feet kept on their sides (1 cm apart at least) on the frames
+  // where the person's are (on by default; --no-limb-order).
+  bool limbOrder = true;
   double jumpAngle = 60.0 * kPi / 180;
   double baseJumpAngle = 20.0 * kPi / 180;
   double recoveryGain = 0.8;

@@ -48,9 +48,12 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       sum.footLevelling.push_back(l.angle);
       sum.footLevellingFrames.push_back(l.frames);
     }
+  const OfflineLimbs limbs(model, levelled, motion, offline);
   OfflineRetargeter<ErrorMap> rt(model, levelled, options, JointPositionLimits(model),
-                                 JointVelocityLimits(model), feet.contact, feet.support);
+                                 JointVelocityLimits(model), feet.contact, feet.support,
+                                 limbs.order);
   applyJointOverrides(rt, model, file);
+  limbs.applyTo(rt, 0, false);
   rt.initialize(motion.frames.front());
   placeOnGround(rt, model, feet.soles, offline.basePosition);
   // The first frame solved with the feet free too, taken when clearly better: anchored at the
@@ -82,6 +85,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     if (k > 0) {
       robotFeet.update(k, model, data, rt.basePose(), rt.jointPositions(), feet.soles, interval);
       robotFeet.applyTo(rt, k);
+      limbs.applyTo(rt, k, offline.contacts && bothFeetDown(rt.template constraint<FootContact>()));
       stepper.step(rt, motion.frames[k - 1], frame, FrameStepper::substepsAt(interval, stepRate),
                    offline.converge, sum);
       if (offline.recoverJumps &&

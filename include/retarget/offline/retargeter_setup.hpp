@@ -10,6 +10,7 @@
 
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
+#include "retarget/constraints/limb_order.hpp"
 #include "retarget/constraints/sole_free_axis.hpp"
 #include "retarget/io/mapping.hpp"
 #include "retarget/io/motion.hpp"
@@ -20,8 +21,9 @@
 namespace retarget {
 
 template <class ErrorMap>
-using OfflineRetargeter = Retargeter<ErrorMap, TreeOrDense<ActiveSet>, JointPositionLimits,
-                                     JointVelocityLimits, FootContact, CenterOfMassSupport>;
+using OfflineRetargeter =
+    Retargeter<ErrorMap, TreeOrDense<ActiveSet>, JointPositionLimits, JointVelocityLimits,
+               FootContact, CenterOfMassSupport, LimbOrder>;
 
 /// Leg length (thigh + shank) of the robot (origins of the links the mapping gives UpperLeg,
 /// LowerLeg and Foot, at the neutral posture) over the person's (those segments' positions in
@@ -126,6 +128,85 @@ struct OfflineFeet {
   }
   int count() const { return static_cast<int>(soles.size()); }
 };
+
+/// The hands and the feet kept on their sides (LimbOrder) where the person's are: the robot
+/// links the map gives LeftHand / RightHand and LeftFoot / RightFoot, along the axis of those
+/// it gives LeftUpperLeg / RightUpperLeg. No pair without both hips (a robot without legs), or
+/// with OfflineOptions::limbOrder off. A pair is ordered on the frames where the person's ends
+/// are on their sides along the person's hips, and from `kPreview` before them: a robot whose
+/// ends crossed while the person's did then parts them as the person's part, not after.
+struct OfflineLimbs {
+  static constexpr double kPreview = 0.1;  // s
+  LimbOrder order;
+  std::vector<std::array<bool, LimbOrder::kMaxPairs>> ordered;  // per frame and pair
+  int feetPair = -1;
+
+  OfflineLimbs(const Model& model, const LinkMap& map, const Motion& motion,
+               const OfflineOptions& offline) {
+    if (!offline.limbOrder) return;
+    const auto link = [&](const std::string& segment) -> const MappedLink* {
+      for (const MappedLink& l : map.links)
+        if (l.segment >= 0 && l.segment < static_cast<int>(map.segments.size()) &&
+            map.segments[static_cast<std::size_t>(l.segment)] == segment)
+          return &l;
+      return nullptr;
+    };
+    const MappedLink *hipL = link("LeftUpperLeg"), *hipR = link("RightUpperLeg");
+    if (!hipL || !hipR) return;
+    std::array<std::array<int, 2>, LimbOrder::kMaxPairs> segments{};
+    order = LimbOrder(model, hipL->robotLink, hipR->robotLink);
+    for (const char* end : {"Hand", "Foot"}) {
+      const MappedLink *l = link(std::string("Left") + end), *r = link(std::string("Right") + end);
+      if (!l || !r) continue;
+      const int pair = order.addPair(model, l->robotLink, r->robotLink);
+      segments[static_cast<std::size_t>(pair)] = {l->segment, r->segment};
+      if (end == std::string("Foot")) feetPair = pair;
+    }
+    // The person's sides per frame (none known without positions), then the preview.
+    ordered.assign(motion.frames.size(), {});
+    for (std::size_t k = 0; k < motion.frames.size(); ++k) {
+      const std::vector<Vector3>& at = motion.frames[k].positions;
+      const auto has = [&](int segment) { return segment < static_cast<int>(at.size()); };
+      if (!has(hipL->segment) || !has(hipR->segment)) continue;
+      Vector3 lateral = at[std::size_t(hipL->segment)] - at[std::size_t(hipR->segment)];
+      lateral.z() = 0.0;
+      for (int i = 0; i < order.pairCount(); ++i) {
+        const auto& pair = segments[std::size_t(i)];
+        if (has(pair[0]) && has(pair[1]))
+          ordered[k][std::size_t(i)] =
+              (at[std::size_t(pair[0])] - at[std::size_t(pair[1])]).dot(lateral) >= 0.0;
+      }
+    }
+    for (int i = 0; i < order.pairCount(); ++i) {
+      double nextOrdered = -1.0;  // time of the next frame that is ordered
+      for (std::size_t k = motion.frames.size(); k-- > 0;) {
+        bool& o = ordered[k][std::size_t(i)];
+        if (o)
+          nextOrdered = motion.frames[k].time;
+        else if (nextOrdered >= 0.0 && nextOrdered - motion.frames[k].time <= kPreview)
+          o = true;
+      }
+    }
+  }
+
+  /// Frame k's order on the retargeter's LimbOrder. `feetHeld`: both feet are down, held where
+  /// they stand (FootContact), which no step can reorder: the feet's row would only be
+  /// infeasible.
+  template <class R>
+  void applyTo(R& rt, std::size_t k, bool feetHeld) const {
+    LimbOrder& o = rt.template constraint<LimbOrder>();
+    for (int i = 0; i < o.pairCount(); ++i)
+      o.setOrdered(i, ordered[k][std::size_t(i)] && !(i == feetPair && feetHeld));
+  }
+};
+
+/// Whether two feet or more are down, and every one of them: held flat where it stands.
+inline bool bothFeetDown(const FootContact& contact) {
+  if (contact.footCount() < 2) return false;
+  for (int i = 0; i < contact.footCount(); ++i)
+    if (contact.phase(i) != FootContact::Phase::Down) return false;
+  return true;
+}
 
 /// The file's joint overrides on the retargeter's constraints: a common velocity limit, then
 /// per joint position and velocity limits. Throws naming the file and line of an unknown joint.

@@ -1,0 +1,239 @@
+// LimbOrder: the hands (and feet) kept on their sides. The separations are measured here from
+// the robot's posture by forward kinematics of the hand and hip frames (and, on the shared
+// clips, by quality/'s crossing figures), not by the constraint's own rows.
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <random>
+
+#include "allocation_counter.hpp"
+#include "retarget/constraints/joint_position_limits.hpp"
+#include "retarget/constraints/joint_velocity_limits.hpp"
+#include "retarget/constraints/limb_order.hpp"
+#include "retarget/io/bvh.hpp"
+#include "retarget/io/mapping.hpp"
+#include "retarget/model/urdf.hpp"
+#include "retarget/offline/retarget_motion.hpp"
+#include "retarget/quality/motion_quality.hpp"
+#include "retarget/retargeting/retargeter.hpp"
+#include "robot_motion.hpp"
+#include "support.hpp"
+
+using namespace retarget;
+
+namespace {
+
+using Ordered = Retargeter<LogMap, ActiveSet, JointPositionLimits, JointVelocityLimits, LimbOrder>;
+
+Model humanoid() {
+  return loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
+}
+
+/// Left hand − right hand along the hips' axis (right hip to left, horizontal), in m.
+double handSeparation(const Model& model, const Pose& base, const Eigen::VectorXd& s) {
+  Data data(model);
+  forwardKinematics(model, data, base, s);
+  const auto at = [&](const char* frame) {
+    return updateFramePlacement(model, data, model.frameIndex(frame)).p;
+  };
+  Vector3 lateral = at("l_upper_leg") - at("r_upper_leg");
+  lateral.z() = 0;
+  return (at("l_hand") - at("r_hand")).dot(lateral.normalized());
+}
+
+/// A posture whose hands cross: the most crossed of random arm postures within the limits
+/// (the arms' joints only; the rest at zero).
+Eigen::VectorXd crossedArms(const Model& model) {
+  std::mt19937_64 rng(7);
+  Eigen::VectorXd best = Eigen::VectorXd::Zero(model.variableCount());
+  double most = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(model.variableCount());
+    for (const char* side : {"l_", "r_"})
+      for (const char* joint : {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow"}) {
+        const int v = model.findVariable(std::string(side) + joint);
+        const JointLimits& l = model.variable(v).limits;
+        s[v] = std::uniform_real_distribution<double>(l.lower, l.upper)(rng);
+      }
+    const double d = handSeparation(model, Pose{}, s);
+    if (d < most) most = d, best = s;
+  }
+  return best;
+}
+
+/// The robot's own posture (base, s) as targets, laid out as selfMap's segments, held still.
+HumanFrame standingStill(const Model& model, const LinkMap& map, const Pose& base,
+                         const Eigen::VectorXd& s) {
+  Data data(model);
+  forwardKinematics(model, data, base, s);
+  HumanFrame frame(static_cast<int>(map.segments.size()));
+  for (const MappedLink& link : map.links) {
+    const Pose at = updateFramePlacement(model, data, model.frameIndex(link.robotLink));
+    frame.orientations[link.segment] = Quaternion(at.R);
+    frame.angularVelocities[link.segment].setZero();
+    frame.positions[link.segment] = at.p;
+  }
+  return frame;
+}
+
+struct OrderRun {
+  double finalSeparation = 0, leastSeparation = 1e9;
+  int ok = 0;
+  std::size_t allocations = 0;
+};
+
+OrderRun reachFor(const Model& model, const Eigen::VectorXd& target, bool ordered) {
+  const LinkMap map = test::selfMap(model);
+  LimbOrder order(model, "l_upper_leg", "r_upper_leg");
+  order.addPair(model, "l_hand", "r_hand");
+  order.setOrdered(0, ordered);
+  Ordered rt(model, map, RetargeterOptions{}, JointPositionLimits(model),
+             JointVelocityLimits(model), order);
+  const Pose base{Matrix3::Identity(), Vector3(0, 0, 0.9)};
+  rt.setConfiguration(base, Eigen::VectorXd::Zero(model.variableCount()));
+  HumanFrame frame = standingStill(model, map, base, target);
+  OrderRun run;
+  for (int k = 0; k < 400; ++k) {
+    frame.time = k / 200.0;
+    rt.setTargets(frame);
+    std::size_t before = 0;
+    {
+      test::AllocationCounter counter;
+      before = counter.count();
+      run.ok += rt.step(1.0 / 200) == Status::Ok;
+      run.allocations += counter.count() - before;
+    }
+    const double d = handSeparation(model, rt.basePose(), rt.jointPositions());
+    run.leastSeparation = std::min(run.leastSeparation, d);
+    run.finalSeparation = d;
+  }
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("Limb order: hands reaching across each other stop at the margin", "[limb_order]") {
+  // Guards the row's sign and right side (a wrong sign lets the hands cross, a wrong offset
+  // stops them short or lets them pass the margin), that an unordered pair writes nothing, and
+  // that the step with the rows allocates nothing.
+  const Model model = humanoid();
+  const Eigen::VectorXd target = crossedArms(model);
+  const double crossedBy = handSeparation(model, Pose{}, target);
+  const OrderRun free = reachFor(model, target, false), kept = reachFor(model, target, true);
+  std::printf(
+      "limb order: the target crosses the hands by %.1f cm; unordered they end %.1f cm apart, "
+      "ordered %.2f cm (least %.2f cm, margin %.0f cm), %d of 400 steps Ok\n",
+      100 * crossedBy, 100 * free.finalSeparation, 100 * kept.finalSeparation,
+      100 * kept.leastSeparation, 100 * LimbOrder::kMargin, kept.ok);
+  REQUIRE(crossedBy < -0.05);           // the test's premise: the target crosses them
+  CHECK(free.finalSeparation < -0.04);  // followed, the hands cross
+  CHECK(kept.ok == 400);
+  CHECK(kept.leastSeparation > LimbOrder::kMargin - 1.5e-3);  // linearised: 0.4 mm measured
+  CHECK(kept.finalSeparation < LimbOrder::kMargin + 2e-3);    // and as close as that
+  CHECK(kept.allocations == 0);
+}
+
+TEST_CASE("Limb order: the row is the separation's rate, by finite differences", "[limb_order]") {
+  // Guards g = yᵀ ΔJ + Δpᵀ (I − y yᵀ) P ΔJ_hips / w against central differences of the
+  // separation d(q) computed here by forward kinematics, over random postures and velocities of
+  // the floating humanoid (the axis term matters: without it a turning base moves hands 30 cm
+  // ahead of the hips across each other unseen).
+  const Model model = humanoid();
+  LimbOrder order(model, "l_upper_leg", "r_upper_leg");
+  order.addPair(model, "l_hand", "r_hand");
+  order.addPair(model, "l_foot", "r_foot");
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal;
+  const auto separation = [&](const Pose& base, const Eigen::VectorXd& s, const char* l,
+                              const char* r) {
+    Data data(model);
+    forwardKinematics(model, data, base, s);
+    const auto at = [&](const char* f) {
+      return updateFramePlacement(model, data, model.frameIndex(f)).p;
+    };
+    Vector3 y = at("l_upper_leg") - at("r_upper_leg");
+    y.z() = 0;
+    return (at(l) - at(r)).dot(y.normalized());
+  };
+  double worst = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd s = test::randomJoints(model, rng);
+    Vector3 turn(normal(rng), normal(rng), normal(rng));
+    const Pose base{exp(0.5 * turn), Vector3(normal(rng), normal(rng), 1.0)};
+    Eigen::VectorXd nu(model.nv());
+    for (int k = 0; k < nu.size(); ++k) nu[k] = normal(rng);
+    Data data(model);
+    forwardKinematics(model, data, base, s);
+    QpProblem p(model.nv(), order.rows(), 0);
+    order.apply(ConstraintContext{model, data, base, s, 1.0}, p, 0);
+    const double h = 1e-6;
+    const auto moved = [&](double t) {
+      return std::pair{Pose{exp(t * nu.segment<3>(3)) * base.R, base.p + t * nu.head<3>()},
+                       Eigen::VectorXd(s + t * nu.tail(model.variableCount()))};
+    };
+    const auto [plusBase, plusS] = moved(h);
+    const auto [minusBase, minusS] = moved(-h);
+    const char* ends[2][2] = {{"l_hand", "r_hand"}, {"l_foot", "r_foot"}};
+    for (int i = 0; i < 2; ++i) {
+      const double rate = (separation(plusBase, plusS, ends[i][0], ends[i][1]) -
+                           separation(minusBase, minusS, ends[i][0], ends[i][1])) /
+                          (2 * h);
+      const double row = -p.A.row(i).dot(nu);
+      worst = std::max(worst, std::abs(rate - row) / std::max(1.0, std::abs(rate)));
+    }
+  }
+  std::printf("limb order: row against central differences, worst relative error %.2e\n", worst);
+  CHECK(worst < 1e-8);  // 1.2e-9 measured (the differences' round-off)
+}
+
+TEST_CASE("Limb order: set-up errors name the frame", "[limb_order]") {
+  const Model model = humanoid();
+  CHECK_THROWS_WITH(LimbOrder(model, "l_upper_leg", "r_thigh"), Catch::Contains("r_thigh"));
+  LimbOrder order(model, "l_upper_leg", "r_upper_leg");
+  CHECK_THROWS_WITH(order.addPair(model, "l_hand", "r_palm"), Catch::Contains("r_palm"));
+  order.addPair(model, "l_hand", "r_hand");
+  order.addPair(model, "l_foot", "r_foot");
+  CHECK_THROWS_WITH(order.addPair(model, "l_hand", "r_hand"), Catch::Contains("at most 2"));
+  CHECK_THROWS_WITH(LimbOrder().addPair(model, "l_hand", "r_hand"), Catch::Contains("hips"));
+  CHECK(LimbOrder().rows() == 0);  // no pair: the tree path stays open
+  CHECK(order.rows() == LimbOrder::kMaxPairs);
+  CHECK_FALSE(order.setOrdered(2, true));
+}
+
+TEST_CASE("Limb order: iCub's hands on CMU 13_26 no longer cross", "[limb_order][data]") {
+  // Guards the offline loop's use of the person's sides (with the preview): measured by
+  // quality/'s crossing count from the written postures. iCub's shorter arms crossed its hands
+  // on 105 frames where the person's were 1-45 cm apart.
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping iCub");
+    return;
+  }
+  const Model model =
+      loadUrdf((test::sharedData() / "robots/icub/iCubGazeboV2_5.urdf").string(), Base::Floating);
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/13_26.bvh").string());
+  const LinkMap map = resolveMapping(file, model, motion);
+  const auto run = [&](bool limbOrder, long& handsCrossed) {
+    MotionQuality quality(model, QualitySetup::from(model, map, {}));
+    OfflineOptions o;
+    o.limbOrder = limbOrder;
+    const RetargetingSummary s = retargetMotion<LogMap>(
+        model, file, map, motion, 0.0,
+        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& q) {
+          quality.add(f.time, base, q, f);
+        },
+        o);
+    handsCrossed = quality.clip().handsCrossed;
+    return s;
+  };
+  long crossedOff = 0, crossedOn = 0;
+  const RetargetingSummary off = run(false, crossedOff), on = run(true, crossedOn);
+  const double deg = 180 / kPi;
+  std::printf(
+      "iCub 13_26: hands crossed on %ld frames without the limb order, %ld with; mean link "
+      "error %.3f -> %.3f deg; %ld steps not Ok\n",
+      crossedOff, crossedOn, off.meanOverLinks() * deg, on.meanOverLinks() * deg, on.notOk);
+  CHECK(crossedOff > 50);
+  CHECK(crossedOn == 0);
+  CHECK(on.notOk == 0);
+  CHECK(on.meanOverLinks() < off.meanOverLinks() + 0.1 / deg);
+}
