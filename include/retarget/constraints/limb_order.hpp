@@ -15,11 +15,11 @@
 //   −g ν ≤ max(ξ (d − margin) / dt, −v),
 //
 // a velocity damper: the ends approach by at most the fraction ξ of what is left of the gap per
-// step, so that the step's linearisation (arms turning by a tenth of a radian in a step move
-// the hands along arcs, not lines) cannot carry them past the margin; with ξ = 1 hands closing
-// at 6 m/s overshot it by 1.7 cm. Ends already closer (or crossed) part at the return speed v
-// at most, as the joint velocity limits allow, rather than in one step. A pair the person
-// crosses, or one not ordered by the host, writes 0·ν ≤ 0.
+// step, so that the step's linearisation error (arms turning by a tenth of a radian in a step
+// move the hands along arcs, not lines) is taken up before the margin, not past it. Ends
+// already closer (or crossed) part at the return speed v at most, as the joint velocity limits
+// allow, rather than in one step. A pair the person crosses, or one not ordered by the host,
+// writes 0·ν ≤ 0.
 //
 // Rows, fixed at construction: kMaxPairs when a pair was added, else none (and then a
 // TreeOrDense retargeter keeps the tree path).
