@@ -28,8 +28,10 @@ Model humanoid() {
   return loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
 }
 
-/// Left hand − right hand along the hips' axis (right hip to left, horizontal), in m.
-double handSeparation(const Model& model, const Pose& base, const Eigen::VectorXd& s) {
+/// Frame `left`'s origin − frame `right`'s along the hips' axis (right hip to left,
+/// horizontal), in m.
+double separation(const Model& model, const Pose& base, const Eigen::VectorXd& s, const char* left,
+                  const char* right) {
   Data data(model);
   forwardKinematics(model, data, base, s);
   const auto at = [&](const char* frame) {
@@ -37,7 +39,11 @@ double handSeparation(const Model& model, const Pose& base, const Eigen::VectorX
   };
   Vector3 lateral = at("l_upper_leg") - at("r_upper_leg");
   lateral.z() = 0;
-  return (at("l_hand") - at("r_hand")).dot(lateral.normalized());
+  return (at(left) - at(right)).dot(lateral.normalized());
+}
+
+double handSeparation(const Model& model, const Pose& base, const Eigen::VectorXd& s) {
+  return separation(model, base, s, "l_hand", "r_hand");
 }
 
 /// A posture whose hands cross: the most crossed of random arm postures within the limits
@@ -143,17 +149,6 @@ TEST_CASE("Limb order: the row is the separation's rate, by finite differences",
   order.addPair(model, "l_foot", "r_foot");
   std::mt19937_64 rng(11);
   std::normal_distribution<double> normal;
-  const auto separation = [&](const Pose& base, const Eigen::VectorXd& s, const char* l,
-                              const char* r) {
-    Data data(model);
-    forwardKinematics(model, data, base, s);
-    const auto at = [&](const char* f) {
-      return updateFramePlacement(model, data, model.frameIndex(f)).p;
-    };
-    Vector3 y = at("l_upper_leg") - at("r_upper_leg");
-    y.z() = 0;
-    return (at(l) - at(r)).dot(y.normalized());
-  };
   double worst = 0;
   for (int trial = 0; trial < 50; ++trial) {
     const Eigen::VectorXd s = test::randomJoints(model, rng);
@@ -174,8 +169,8 @@ TEST_CASE("Limb order: the row is the separation's rate, by finite differences",
     const auto [minusBase, minusS] = moved(-h);
     const char* ends[2][2] = {{"l_hand", "r_hand"}, {"l_foot", "r_foot"}};
     for (int i = 0; i < 2; ++i) {
-      const double rate = (separation(plusBase, plusS, ends[i][0], ends[i][1]) -
-                           separation(minusBase, minusS, ends[i][0], ends[i][1])) /
+      const double rate = (separation(model, plusBase, plusS, ends[i][0], ends[i][1]) -
+                           separation(model, minusBase, minusS, ends[i][0], ends[i][1])) /
                           (2 * h);
       const double row = -p.A.row(i).dot(nu);
       worst = std::max(worst, std::abs(rate - row) / std::max(1.0, std::abs(rate)));

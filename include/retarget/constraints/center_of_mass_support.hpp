@@ -144,21 +144,15 @@ class CenterOfMassSupport {
     const int stanceCorners = gather(false);
     hullSize_ = convexHull(points.data(), stanceCorners, hull_.data());
     const int groundCorners = gather(true);
-    if (hullSize_ < 3 && stanceCorners > 0) {
-      // The stance soles rest on an edge (a free-axis sole still being turned flat): the CoM
-      // stays over all the feet on the ground until the edge is a sole.
-      hullSize_ = convexHull(points.data(), groundCorners, hull_.data());
-      if (hullSize_ < 3) return;
-      const Vector3 com = centerOfMass(c.model, c.data);
-      centerOfMassJacobian(c.model, c.data, jacobian_);
-      writeRows(c, p, firstRow, hull_.data(), hullSize_, com);
-      return;
-    }
+    // Stance soles that rest on an edge only (a free-axis sole still being turned flat): the
+    // CoM stays over all the feet on the ground until the edge is a sole.
+    const bool onEdge = hullSize_ < 3 && stanceCorners > 0;
+    if (onEdge) hullSize_ = convexHull(points.data(), groundCorners, hull_.data());
     if (hullSize_ < 3) return;  // no support (in flight): nothing to keep the CoM over
     const Vector3 com = centerOfMass(c.model, c.data);
     centerOfMassJacobian(c.model, c.data, jacobian_);
     writeRows(c, p, firstRow, hull_.data(), hullSize_, com);
-    if (groundCorners == stanceCorners) return;  // no contact-only foot: the same hull
+    if (onEdge || groundCorners == stanceCorners) return;  // the ground's hull is this one
     std::array<Eigen::Vector2d, 4 * kMaxFeet + 1> outer;
     const int size = convexHull(points.data(), groundCorners, outer.data());
     writeRows(c, p, firstRow + kMaxEdges, outer.data(), size, com);

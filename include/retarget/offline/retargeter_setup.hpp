@@ -144,23 +144,17 @@ struct OfflineLimbs {
   OfflineLimbs(const Model& model, const LinkMap& map, const Motion& motion,
                const OfflineOptions& offline) {
     if (!offline.limbOrder) return;
-    const auto link = [&](const std::string& segment) -> const MappedLink* {
-      for (const MappedLink& l : map.links)
-        if (l.segment >= 0 && l.segment < static_cast<int>(map.segments.size()) &&
-            map.segments[static_cast<std::size_t>(l.segment)] == segment)
-          return &l;
-      return nullptr;
-    };
+    const auto link = [&](const std::string& segment) { return map.linkFollowing(segment); };
     const MappedLink *hipL = link("LeftUpperLeg"), *hipR = link("RightUpperLeg");
     if (!hipL || !hipR) return;
     std::array<std::array<int, 2>, LimbOrder::kMaxPairs> segments{};
     order = LimbOrder(model, hipL->robotLink, hipR->robotLink);
-    for (const char* end : {"Hand", "Foot"}) {
-      const MappedLink *l = link(std::string("Left") + end), *r = link(std::string("Right") + end);
+    for (const std::string end : {"Hand", "Foot"}) {
+      const MappedLink *l = link("Left" + end), *r = link("Right" + end);
       if (!l || !r) continue;
       const int pair = order.addPair(model, l->robotLink, r->robotLink);
       segments[static_cast<std::size_t>(pair)] = {l->segment, r->segment};
-      if (end == std::string("Foot")) feetPair = pair;
+      if (end == "Foot") feetPair = pair;
     }
     // The person's sides per frame (none known without positions), then the preview.
     ordered.assign(motion.frames.size(), {});

@@ -46,13 +46,10 @@ struct QualitySetup {
     q.robotWorld_R_humanWorld = map.robotWorld_R_humanWorld;
     const auto find = [&](const std::string& segment, Matrix3* H_R_R = nullptr) {
       Pair p;
-      for (const MappedLink& link : map.links)
-        if (link.segment >= 0 && link.segment < static_cast<int>(map.segments.size()) &&
-            map.segments[static_cast<std::size_t>(link.segment)] == segment) {
-          p = {model.findFrame(link.robotLink), link.segment};
-          if (H_R_R) *H_R_R = link.H_R_R;
-          break;
-        }
+      if (const MappedLink* link = map.linkFollowing(segment)) {
+        p = {model.findFrame(link->robotLink), link->segment};
+        if (H_R_R) *H_R_R = link->H_R_R;
+      }
       return p;
     };
     const char* sides[] = {"Left", "Right"};

@@ -42,6 +42,15 @@ struct LinkMap {
   int turnSegment = -1;
   double turnReferenceYaw = 0.0;
 
+  /// The first mapped link that follows segment `segment` (by name); nullptr when none does.
+  const MappedLink* linkFollowing(const std::string& segment) const {
+    for (const MappedLink& link : links)
+      if (link.segment >= 0 && link.segment < static_cast<int>(segments.size()) &&
+          segments[static_cast<std::size_t>(link.segment)] == segment)
+        return &link;
+    return nullptr;
+  }
+
   /// Adds a link; the segment is added to `segments` when new. Returns the link's index.
   int add(const std::string& segment, const std::string& robotLink,
           const Matrix3& H_R_R = Matrix3::Identity(), double weight = 1.0,
