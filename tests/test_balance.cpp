@@ -12,6 +12,7 @@
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <random>
+#include <tuple>
 #include <type_traits>
 
 #include "allocation_counter.hpp"
@@ -421,6 +422,46 @@ TEST_CASE("Foot contact: a foot lifts flat in place, swings clear, and lands lev
 // are then held at zero velocity, so the other stance foot stays exactly where it is while the
 // upper body follows its targets — dropping the rows instead (as before) let the base, and the
 // stance foot with it, follow the targets.
+TEST_CASE("Foot contact: a turned anchor pivots the stance foot in place", "[balance]") {
+  // What it guards: turnAnchor turns a held foot about the vertical through its sole's centre
+  // (the pivot of the offline schedule): the sole follows the turned anchor, stays flat and on
+  // the ground, and its centre does not travel; a foot in swing has no anchor to turn.
+  const Model model = humanoid();
+  const LinkMap map = test::selfMap(model);
+  Grounded rt(model, map, {}, JointPositionLimits(model), JointVelocityLimits(model), soles(model));
+  Wander wander(model, map);
+  rt.initialize(wander.still);
+  rt.setTargets(wander.still);
+  REQUIRE(rt.step(0.01) == Status::Ok);
+  Data data(model);
+  const int left = model.frameIndex("l_sole");
+  forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+  const Pose start = updateFramePlacement(model, data, left);
+  FootContact& contact = rt.constraint<FootContact>();
+  for (int k = 0; k < 10; ++k) {  // 0.3 rad in ten ticks, as the schedule's pivot rate gives
+    REQUIRE(contact.turnAnchor(0, 0.03));
+    rt.setTargets(wander.still);
+    REQUIRE(rt.step(0.01) == Status::Ok);
+  }
+  for (int k = 0; k < 20; ++k) {
+    rt.setTargets(wander.still);
+    REQUIRE(rt.step(0.01) == Status::Ok);
+  }
+  forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
+  const Pose end = updateFramePlacement(model, data, left);
+  const double heading =
+      std::atan2(end.R(1, 0), end.R(0, 0)) - std::atan2(start.R(1, 0), start.R(0, 0));
+  std::printf("pivot of 0.3 rad: heading %.6f rad, centre moved %.4f mm, tilt %.5f deg\n", heading,
+              1000 * (end.p - start.p).norm(), std::acos(std::min(1.0, end.R(2, 2))) * 180 / kPi);
+  CHECK(heading == Approx(0.3).margin(1e-4));
+  CHECK((end.p - start.p).norm() < 1e-4);
+  CHECK(end.R(2, 2) > std::cos(1e-3));
+  CHECK(!contact.turnAnchor(0, std::numeric_limits<double>::quiet_NaN()));
+  CHECK(!contact.turnAnchor(7, 0.1));
+  contact.setStance(0, false);
+  CHECK(!contact.turnAnchor(0, 0.1));  // in the air: nothing to turn
+}
+
 TEST_CASE("Foot contact: an impossible correction holds the feet still", "[balance]") {
   const Model model = humanoid();
   const LinkMap map = test::selfMap(model);
@@ -591,6 +632,121 @@ TEST_CASE("Contact schedule: lift-offs wait for the weight", "[balance]") {
     CHECK(schedule.contact(0));   // the left waits for a touchdown
   }
   CHECK_THROWS_WITH(ContactSchedule(5), Catch::Contains("feet"));
+}
+
+TEST_CASE("Contact schedule: steps to turn and pivots", "[balance]") {
+  // What it guards: a stance foot the person turned beyond turnStart steps (off the CoM's
+  // support at once, lifted once the weight is over the other foot, down once within turnEnd
+  // or after turnTimeout); what a step could not reach is not stepped for again until the
+  // target moves turnStart beyond it; below turnStart nothing happens; a foot alone on the
+  // ground pivots at pivotRate once beyond pivotStart: on the person's foot towards its heading,
+  // with the person in the air towards the base's (the hip's twist; a leg swung round is no
+  // turn), never through the person's swing of that foot, and never with pivots off.
+  const auto soles = sideBySide();
+  const Eigen::Vector2d middle(0, 0), overRight(0, -0.1), overLeft(0, 0.1);
+  const bool both[] = {true, true}, leftOnly[] = {true, false}, rightOnly[] = {false, true},
+             none[] = {false, false};
+  constexpr double deg = kPi / 180;
+  auto turned = [](double left, double right = 0.0) {
+    ContactSchedule::Turns t;
+    t.feet[0] = left;
+    t.feet[1] = right;
+    return t;
+  };
+  SECTION("a step to turn") {
+    ContactSchedule schedule(2);
+    auto t = turned(20 * deg);
+    schedule.update(both, nullptr, middle, soles.data(), 0.01, nullptr, &t);
+    CHECK((!schedule.turning(0) && schedule.support(0)));  // below turnStart: stays
+    t = turned(30 * deg);
+    schedule.update(both, nullptr, middle, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.turning(0));
+    CHECK(schedule.contact(0));   // waits for the weight ...
+    CHECK(!schedule.support(0));  // ... which goes to the other foot
+    CHECK(schedule.support(1));
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    CHECK(!schedule.contact(0));  // lifted
+    t = turned(10 * deg);
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    CHECK((schedule.turning(0) && !schedule.contact(0)));  // still turning in the air
+    t = turned(4 * deg);
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    CHECK(!schedule.turning(0));
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.contact(0));  // lands
+    CHECK(schedule.turnSteps() == 1);
+    CHECK(schedule.pivots() == 0);
+  }
+  SECTION("an unreachable heading is not stepped for again") {
+    ContactSchedule schedule(2);
+    auto t = turned(40 * deg);
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    REQUIRE(!schedule.contact(0));
+    t = turned(20 * deg);  // the hip's limit: 20 degrees short, for the whole timeout
+    for (int k = 0; k < 51 && schedule.turning(0); ++k)
+      schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    CHECK(!schedule.turning(0));
+    schedule.update(both, nullptr, overRight, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.contact(0));
+    t = turned(44 * deg);  // 24 degrees beyond what was reached: no step
+    schedule.update(both, nullptr, middle, soles.data(), 0.01, nullptr, &t);
+    CHECK(!schedule.turning(0));
+    t = turned(46 * deg);
+    schedule.update(both, nullptr, middle, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.turning(0));
+    CHECK(schedule.turnSteps() == 2);
+  }
+  SECTION("a foot alone on the ground pivots") {
+    ContactScheduleOptions options;
+    ContactSchedule schedule(2, options);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01);
+    REQUIRE((schedule.contact(0) && !schedule.contact(1)));
+    auto t = turned(40 * deg);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.pivotTurn(0) == 0.0);  // below pivotStart: the hip takes it
+    t = turned(-60 * deg);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.pivotTurn(0) == Approx(-options.pivotRate * 0.01));
+    CHECK(schedule.pivotTurn(1) == 0.0);
+    t = turned(-20 * deg);  // still pivoting, down to turnEnd
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.pivotTurn(0) == Approx(-options.pivotRate * 0.01));
+    t = turned(-0.01 * deg);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.pivotTurn(0) == 0.0);
+    CHECK(schedule.pivots() == 1);
+    t = turned(-60 * deg);  // the person's left foot swings, the right bears the weight
+    schedule.update(rightOnly, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.contact(0));           // held for the weight, ...
+    CHECK(schedule.pivotTurn(0) == 0.0);  // ... not turned with the swing foot's target
+    CHECK(schedule.turnSteps() == 0);
+  }
+  SECTION("in the air, the foot pivots with the body, not with a swung leg") {
+    ContactScheduleOptions options;
+    ContactSchedule schedule(2, options);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01);
+    auto t = turned(90 * deg);  // a leg swung round in a jump: the body still faces the foot
+    schedule.update(none, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.pivotTurn(0) == 0.0);
+    t.twist[0] = 50 * deg;  // the body turned in the air: the hip would twist by 50 degrees
+    schedule.update(none, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.pivotTurn(0) == Approx(options.pivotRate * 0.01));
+    CHECK(schedule.pivots() == 1);
+  }
+  SECTION("pivots off") {
+    ContactScheduleOptions options;
+    options.pivots = false;
+    ContactSchedule schedule(2, options);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01);
+    auto t = turned(90 * deg);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), 0.01, nullptr, &t);
+    CHECK(schedule.pivotTurn(0) == 0.0);
+    CHECK(schedule.pivots() == 0);
+  }
+  ContactScheduleOptions bad;
+  bad.turnEnd = bad.turnStart;
+  CHECK_THROWS_WITH(ContactSchedule(2, bad), Catch::Contains("turnEnd < turnStart"));
 }
 
 // ------------------------------------------------------------------ offline: files to feet
@@ -1090,6 +1246,51 @@ TEST_CASE("Offline loop: balance on CMU clips onto iCub and Atlas", "[balance][d
 // a plane set exactly when it lies in some triangle of three of its points (Carathéodory), and
 // on integer coordinates the triangle test is exact. Also the hull's own shape: its vertices
 // are input points, strictly convex and counter-clockwise, and every input point is inside.
+// Turning on real data (docs/balance.md, Turning): CMU 131_03 (a dance that spins on one foot
+// and in jumps) onto iCub and 13_26 (a person who turns round) onto Atlas, with balance. With
+// the feet held at the heading they landed with, the hips' yaw ran out and the steps became
+// infeasible (391 and 9609 steps not Ok); with steps to turn and pivots every step is Ok
+// (measured: 0 and 0) and the robot follows the person closer. --no-pivot brings the failure
+// back (the test can fail).
+TEST_CASE("Offline loop: feet that turn with the person on CMU clips", "[balance][data]") {
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping the turning clips");
+    return;
+  }
+  const auto robots = test::sharedData() / "robots";
+  const std::tuple<const char*, std::filesystem::path, const char*> cases[] = {
+      {"icub", robots / "icub/iCubGazeboV2_5.urdf", "131_03"},
+      {"atlas", robots / "atlas/atlas_convex_hull.urdf", "13_26"}};
+  for (const auto& [name, urdf, clip] : cases) {
+    const MappingFile file =
+        loadMapping((test::sourceDir() / "configs" / (std::string(name) + ".yaml")).string());
+    const Model model = loadUrdf(urdf.string(), Base::Floating);
+    const Motion motion =
+        readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
+    const LinkMap map = resolveMapping(file, model, motion);
+    auto run = [&](bool pivots) {
+      OfflineOptions o;
+      o.contacts = o.balance = true;
+      o.pivots = pivots;
+      return retargetMotion<LogMap>(
+          model, file, map, motion, 0.0,
+          [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o);
+    };
+    const RetargetingSummary on = run(true), off = run(false);
+    std::printf(
+        "%s %s with balance: %ld steps not Ok, %.2f deg, %ld steps to turn, %ld pivots (no "
+        "pivot: %ld not Ok, %.2f deg)\n",
+        name, clip, on.notOk, on.meanOverLinks() * 180 / kPi, on.turnSteps, on.pivots, off.notOk,
+        off.meanOverLinks() * 180 / kPi);
+    INFO(name << " " << clip);
+    CHECK(on.notOk == 0);
+    CHECK(on.pivots > 0);
+    CHECK(off.pivots == 0);
+    CHECK(off.notOk > 100);
+    CHECK(on.meanOverLinks() < off.meanOverLinks() - 5 * kPi / 180);
+  }
+}
+
 TEST_CASE("Support polygon: convexHull and insideHull against brute force", "[balance]") {
   rc::prop("random point sets and queries on an integer grid", [] {
     const int n = *rc::gen::inRange(1, 17);

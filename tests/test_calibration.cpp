@@ -191,7 +191,7 @@ TEST_CASE("Foot levelling: a tilt the person stands with is taken out of the foo
   const Matrix3 rightFoot = updateFramePlacement(model, data, model.frameIndex("r_foot")).R;
   const Matrix3 leftSole = soles[0].pose(model, data).R;
   // The person's left foot turned by 12° about the foot's x and −8° about its y (toes down).
-  const Matrix3 tilt =
+  Matrix3 tilt =
       axisAngle(Vector3::UnitX(), 12 * kPi / 180) * axisAngle(Vector3::UnitY(), -8 * kPi / 180);
   const double expected = std::acos((tilt.transpose() * Vector3::UnitZ()).z());
   const auto take = [&](int frames) {
@@ -237,4 +237,14 @@ TEST_CASE("Foot levelling: a tilt the person stands with is taken out of the foo
       levelFeet(untouched, model, file, brief, soles, standing(brief.frames.size()));
   CHECK(none[0].angle == 0.0);
   CHECK((untouched.links[0].H_R_R - map.links[0].H_R_R).norm() == 0.0);
+  // A foot whose weight-bearing frames stand it beyond kMaxLevelling off level (on its toes,
+  // say) is no foot standing flat: left as calibrated, the angle it asked for reported.
+  tilt = axisAngle(Vector3::UnitY(), 60 * kPi / 180);
+  const Motion tiptoe = take(60);
+  LinkMap steep = map;
+  const std::vector<FootLevelling> skipped =
+      levelFeet(steep, model, file, tiptoe, soles, standing(tiptoe.frames.size()));
+  CHECK(skipped[0].angle == 0.0);
+  CHECK(skipped[0].offLevel == Approx(60 * kPi / 180).margin(1e-9));
+  CHECK((steep.links[0].H_R_R - map.links[0].H_R_R).norm() == 0.0);
 }

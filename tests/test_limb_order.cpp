@@ -85,6 +85,7 @@ struct OrderRun {
   double finalSeparation = 0, leastSeparation = 1e9;
   int ok = 0;
   std::size_t allocations = 0;
+  double reportedOff = 0.0;  // m: LimbOrder::separation against the one measured here
 };
 
 OrderRun reachFor(const Model& model, const Eigen::VectorXd& target, bool ordered) {
@@ -98,6 +99,7 @@ OrderRun reachFor(const Model& model, const Eigen::VectorXd& target, bool ordere
   rt.setConfiguration(base, Eigen::VectorXd::Zero(model.variableCount()));
   HumanFrame frame = standingStill(model, map, base, target);
   OrderRun run;
+  double start = handSeparation(model, rt.basePose(), rt.jointPositions());
   for (int k = 0; k < 400; ++k) {
     frame.time = k / 200.0;
     rt.setTargets(frame);
@@ -108,7 +110,11 @@ OrderRun reachFor(const Model& model, const Eigen::VectorXd& target, bool ordere
       run.ok += rt.step(1.0 / 200) == Status::Ok;
       run.allocations += counter.count() - before;
     }
+    // What the constraint reports is the separation at the step's start, ordered or not.
+    run.reportedOff = std::max(run.reportedOff,
+                               std::abs(rt.constraint<LimbOrder>().separation(0) - start));
     const double d = handSeparation(model, rt.basePose(), rt.jointPositions());
+    start = d;
     run.leastSeparation = std::min(run.leastSeparation, d);
     run.finalSeparation = d;
   }
@@ -136,6 +142,8 @@ TEST_CASE("Limb order: hands reaching across each other stop at the margin", "[l
   CHECK(kept.leastSeparation > LimbOrder::kMargin - 1.5e-3);  // linearised: 0.4 mm measured
   CHECK(kept.finalSeparation < LimbOrder::kMargin + 2e-3);    // and as close as that
   CHECK(kept.allocations == 0);
+  CHECK(kept.reportedOff < 1e-12);
+  CHECK(free.reportedOff < 1e-12);
 }
 
 TEST_CASE("Limb order: the row is the separation's rate, by finite differences", "[limb_order]") {

@@ -3,7 +3,7 @@
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
 //                [--max-jump RAD] [--converge] [--metrics quality.json] [--no-jump-recovery]
-//                [--no-foot-levelling] [--no-limb-order]
+//                [--no-foot-levelling] [--no-limb-order] [--no-pivot]
 //   retarget info R.urdf [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
@@ -253,8 +253,9 @@ int run(const RunOptions& options) {
   if (o.offline.balance && summary.feet)
     std::printf(
         "  weight shifts: %ld lift-offs waited for the CoM to be over the other foot (longest "
-        "%.2f s), %ld lifted before it was\n",
-        summary.delayedLiftOffs, summary.longestHold, summary.forcedLiftOffs);
+        "%.2f s), %ld lifted before it was; %ld steps to turn a foot, %ld pivots on one\n",
+        summary.delayedLiftOffs, summary.longestHold, summary.forcedLiftOffs, summary.turnSteps,
+        summary.pivots);
   if (o.offline.basePosition)
     std::printf("  base: follows the pelvis, scaled by the leg-length ratio %.3f\n",
                 summary.baseScale);
@@ -293,6 +294,14 @@ int run(const RunOptions& options) {
     }
   if (!levelling.empty())
     std::printf("  feet levelled where the person stands:%s of weight\n", levelling.c_str());
+  for (std::size_t i = 0; i < summary.footOffLevel.size() && i < file.feet.size(); ++i)
+    if (summary.footOffLevel[i] > kMaxLevelling)
+      std::printf(
+          "  %s foot left as calibrated: over its %ld frames of weight the person's foot is "
+          "%.1f deg off level on average (levelling turns at most %.0f deg: that is no foot "
+          "standing flat)\n",
+          file.feet[i].side.c_str(), summary.footLevellingFrames[i], summary.footOffLevel[i] * kDeg,
+          kMaxLevelling * kDeg);
   for (std::size_t i = 0; i < summary.soleFreeAxes.size() && i < file.feet.size(); ++i)
     if (summary.soleFreeAxes[i] != SoleFreeAxis::None && (o.offline.contacts || o.offline.balance))
       std::printf(
@@ -373,6 +382,7 @@ void usage() {
       "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
       "               [--max-jump RAD] [--converge] [--metrics quality.json]\n"
       "               [--no-jump-recovery] [--no-foot-levelling] [--no-limb-order]\n"
+      "               [--no-pivot]\n"
       "  retarget info R.urdf [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
@@ -420,6 +430,8 @@ int main(int argc, char** argv) {
           o.offline.levelFeet = false;
         else if (args[i] == "--no-limb-order")
           o.offline.limbOrder = false;
+        else if (args[i] == "--no-pivot")
+          o.offline.pivots = false;
         else if (args[i] == "--base-position")
           o.offline.basePosition = true;
         else if (args[i] == "--smooth" || args[i] == "--max-jump") {

@@ -122,6 +122,16 @@ class FootContact {
   }
   const Sole& sole(int foot) const { return feet_[static_cast<std::size_t>(foot)].sole; }
 
+  /// Turns an anchored foot's anchor by `angle` (rad) about the vertical through the sole's
+  /// centre: a stance foot that pivots, which the correction then follows at its speed cap.
+  /// False (nothing done) for an unknown index or a foot not anchored.
+  bool turnAnchor(int foot, double angle) noexcept {
+    if (foot < 0 || foot >= footCount() || !std::isfinite(angle)) return false;
+    Foot& f = feet_[static_cast<std::size_t>(foot)];
+    if (!f.stance || !f.anchored) return false;
+    f.anchor.R = axisAngle(Vector3::UnitZ(), angle) * f.anchor.R;
+    return true;
+  }
   /// Swing at once, with no lift-off: for a posture solved afresh, where the foot is held
   /// nowhere (false for an unknown index).
   bool release(int foot) noexcept {

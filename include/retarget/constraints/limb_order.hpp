@@ -74,6 +74,11 @@ class LimbOrder {
     return true;
   }
   bool ordered(int i) const { return pairs_[static_cast<std::size_t>(i)].ordered; }
+  /// Pair i's separation d (m; < 0: crossed) at the last step's start, ordered or not (0 for
+  /// an unknown index or before the first step).
+  double separation(int i) const {
+    return i >= 0 && i < count_ ? pairs_[static_cast<std::size_t>(i)].separation : 0.0;
+  }
 
   int rows() const { return count_ > 0 ? kMaxPairs : 0; }
 
@@ -89,7 +94,8 @@ class LimbOrder {
     lateral /= width;
     bool hipsDone = false;  // ΔJ_hips, computed for the first ordered pair
     for (int i = 0; i < count_; ++i) {
-      const Pair& pair = pairs_[static_cast<std::size_t>(i)];
+      Pair& pair = pairs_[static_cast<std::size_t>(i)];
+      pair.separation = (origin(c, pair.left) - origin(c, pair.right)).dot(lateral);
       if (!pair.ordered) continue;
       if (!hipsDone) {
         difference(c, hips_[0], hipLeft, hips_[1], hipRight, hipJacobian_);
@@ -111,6 +117,7 @@ class LimbOrder {
   struct Pair {
     int left = -1, right = -1;
     bool ordered = true;
+    double separation = 0.0;  // m, at the last step's start
   };
 
   static int frameOf(const Model& model, const std::string& name) {

@@ -13,6 +13,24 @@
 //  - with a preview (offline, where the person's schedule is known ahead), a foot whose
 //    lift-off is due within the preview stops counting for the CoM at once, so that the weight
 //    moves while both feet are down and the lift-off is usually not delayed at all.
+//  - a step to turn: a foot held on the ground keeps the heading it landed with, while the
+//    person's may pivot on theirs (turning in place, or a step the robot could not take because
+//    its weight was elsewhere); once the foot's target heading is `turnStart` away from its
+//    own, and the other feet are down and bear the person's weight too, it steps: it stops
+//    counting for the CoM, lifts when the CoM is over the others (as above), turns in the air
+//    and lands once within `turnEnd` of its target heading (or after `turnTimeout`). What it
+//    could not reach (a hip at its limit) is kept as the foot's residual, and the next step to
+//    turn waits for `turnStart` beyond it, so that an unreachable heading is not stepped for
+//    again and again. While it waits for the weight, the other foot lifting ends it (the foot
+//    stays down); after `maxHold` it lifts anyway, as any lift-off.
+//  - a pivot: a foot that bears the weight alone cannot step, and a person spinning on one foot
+//    pivots on it, or turns in the air (a robot does not jump: the foot it stays on turns).
+//    The robot's only foot on the ground, on the person's foot or with the person in the air (not
+//    one held down through the person's swing of it), whose heading is `pivotStart` behind its
+//    target (beyond what a hip's yaw takes up) turns on the ground at `pivotRate` until within
+//    `turnEnd` (pivotTurn(i): this tick's turn, for FootContact::turnAnchor). Its corners then
+//    travel on the ground: a pivot is measured as skating. `pivots` off: feet never turn on
+//    the ground (the steps to turn stay).
 // The last foot on the ground stays there until another touches down (however long), and
 // always counts for the CoM (there is nowhere else to move it). A foot in contact that is not
 // on the ground yet (put down in the air: FootContact is bringing it down) is landing: it
@@ -32,6 +50,7 @@
 
 #include "retarget/constraints/support_polygon.hpp"
 #include "retarget/core/error.hpp"
+#include "retarget/lie/so3.hpp"
 
 namespace retarget {
 
@@ -39,12 +58,26 @@ struct ContactScheduleOptions {
   double clearance = 0.005;  // m: how far inside the remaining support the CoM must be to lift
   // s: a lift-off waits at most this long for the weight (the last foot's waits however long)
   double maxHold = 1.0;
+  // A step to turn: starts at this heading error (rad), lands within turnEnd of the target, or
+  // after turnTimeout (s) in the air.
+  double turnStart = 25.0 * kPi / 180.0;
+  double turnEnd = 5.0 * kPi / 180.0;
+  double turnTimeout = 0.5;
+  double pivotStart = 45.0 * kPi / 180.0;  // rad
+  double pivotRate = 3.0;                  // rad/s
+  bool pivots = true;
 };
 
 class ContactSchedule {
  public:
   static constexpr int kMaxFeet = 4;
   using Corners = std::array<Eigen::Vector2d, 4>;  // a sole's corners in the ground plane
+  /// Headings (rad), per foot: how far the sole is behind its target (the target's heading
+  /// less the sole's), and how far the base's target is turned from the sole beyond their
+  /// heading at the neutral posture (the twist the hip would have to take).
+  struct Turns {
+    std::array<double, kMaxFeet> feet{}, twist{};
+  };
 
   explicit ContactSchedule(int feet, ContactScheduleOptions options = {})
       : feet_(feet), options_(options) {
@@ -52,6 +85,12 @@ class ContactSchedule {
       throw Error("ContactSchedule: between 0 and " + std::to_string(kMaxFeet) + " feet");
     if (!(options.clearance >= 0.0) || !(options.maxHold >= 0.0))
       throw Error("ContactSchedule: clearance and maxHold must be >= 0");
+    if (!(options.turnEnd >= 0.0) || !(options.turnStart > options.turnEnd) ||
+        !(options.turnTimeout >= 0.0) || !(options.pivotStart > options.turnEnd) ||
+        !(options.pivotRate >= 0.0))
+      throw Error(
+          "ContactSchedule: expected 0 <= turnEnd < turnStart, turnEnd < pivotStart, and "
+          "turnTimeout, pivotRate >= 0");
   }
 
   /// One tick of dt (s): `personStance[i]` whether the person's foot i bears weight,
@@ -60,14 +99,18 @@ class ContactSchedule {
   /// posture the next step starts from; `grounded[i]` whether sole i is on the ground (nullptr:
   /// all are). A foot in contact but not yet grounded is landing: FootContact is putting it
   /// down, and until it is there it neither supports the CoM nor lets another foot lift.
+  /// `turns` (nullptr: no steps to turn, no pivots): how far the feet are behind the person's
+  /// headings.
   void update(const bool* personStance, const bool* liftingSoon, const Eigen::Vector2d& com,
-              const Corners* soles, double dt, const bool* grounded = nullptr) noexcept {
+              const Corners* soles, double dt, const bool* grounded = nullptr,
+              const Turns* turns = nullptr) noexcept {
     held_ = 0;
     for (int i = 0; i < feet_; ++i)
       grounded_[static_cast<std::size_t>(i)] = grounded == nullptr || grounded[i];
+    if (turns) updateTurnSteps(personStance, turns->feet.data(), dt);
     for (int i = 0; i < feet_; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
-      if (personStance[i]) {
+      if (personStance[i] && !turning_[k]) {
         contact_[k] = true;
         holding_[k] = 0.0;
         continue;
@@ -99,7 +142,7 @@ class ContactSchedule {
     for (int pass = 0; pass < 2 && supporting == 0; ++pass)
       for (int i = 0; i < feet_; ++i) {
         const std::size_t k = static_cast<std::size_t>(i);
-        const bool soon = pass == 0 && liftingSoon && liftingSoon[i];
+        const bool soon = pass == 0 && ((liftingSoon && liftingSoon[i]) || turning_[k]);
         support_[k] = onGround(i) && personStance[i] && !soon;
         supporting += support_[k];
       }
@@ -116,6 +159,7 @@ class ContactSchedule {
       }
       if (best >= 0) support_[static_cast<std::size_t>(best)] = true;
     }
+    if (turns && options_.pivots) updatePivots(personStance, *turns, dt);
   }
 
   bool contact(int foot) const { return contact_[static_cast<std::size_t>(foot)]; }
@@ -130,8 +174,84 @@ class ContactSchedule {
   long delayedLiftOffs() const { return delayedLiftOffs_; }
   long forcedLiftOffs() const { return forcedLiftOffs_; }
   double longestHold() const { return longestHold_; }
+  /// Whether foot i is stepping to turn, and the steps to turn taken so far.
+  bool turning(int foot) const { return turning_[static_cast<std::size_t>(foot)]; }
+  long turnSteps() const { return turnSteps_; }
+  /// The turn (rad) foot i pivots by on this tick (0 unless it pivots), and the pivots so far.
+  double pivotTurn(int foot) const { return pivotTurn_[static_cast<std::size_t>(foot)]; }
+  long pivots() const { return pivots_; }
 
  private:
+  /// Starts and ends the steps to turn (see the header).
+  void updateTurnSteps(const bool* personStance, const double* turns, double dt) noexcept {
+    for (int i = 0; i < feet_; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      const double turn = std::isfinite(turns[i]) ? turns[i] : 0.0;
+      bool othersDown = false, othersFree = true;  // another foot to stand on, none turning
+      for (int j = 0; j < feet_; ++j) {
+        if (j == i) continue;
+        othersDown = othersDown || (onGround(j) && personStance[j]);
+        othersFree = othersFree && !turning_[static_cast<std::size_t>(j)];
+      }
+      if (turning_[k]) {
+        if (!personStance[i]) {
+          turning_[k] = false;  // the person lifts it too: theirs now
+        } else if (!contact_[k]) {
+          inAir_[k] += dt;
+        } else if (!othersDown) {  // the other foot lifts before this one could: stays (and
+          turning_[k] = false;     // steps when there is another foot to stand on again)
+        }
+        if (!turning_[k] || contact_[k]) continue;  // the person's step, or waiting for weight
+        if (std::abs(turn) <= options_.turnEnd || inAir_[k] >= options_.turnTimeout) {
+          turning_[k] = false;  // lands on the next update
+          residual_[k] = std::abs(turn) <= options_.turnEnd ? 0.0 : turn;
+        }
+        continue;
+      }
+      if (!personStance[i]) residual_[k] = 0.0;  // the person's own step: a fresh heading
+      if (!personStance[i] || !onGround(i) || std::abs(turn - residual_[k]) < options_.turnStart)
+        continue;
+      if (othersDown && othersFree) {
+        turning_[k] = true;
+        inAir_[k] = 0.0;
+        ++turnSteps_;
+      }
+    }
+  }
+
+  /// Starts, steps and ends the pivots (see the header).
+  void updatePivots(const bool* personStance, const Turns& turns, double dt) noexcept {
+    bool personDown = false;
+    for (int j = 0; j < feet_; ++j) personDown = personDown || personStance[j];
+    for (int i = 0; i < feet_; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      pivotTurn_[k] = 0.0;
+      // The robot's only foot on the ground (two feet pivoting each about its own centre
+      // twist the legs across each other: Atlas on 131_03 crossed its feet on 217 frames), on
+      // the person's foot or with the person in the air (not held down through the person's
+      // swing of that foot, whose turns in the air are no pivot).
+      bool alone = onGround(i) && !turning_[k] && (personStance[i] || !personDown);
+      for (int j = 0; j < feet_; ++j) alone = alone && (j == i || !onGround(j));
+      // On the person's foot, towards its heading; with the person in the air, towards the
+      // base's, once the hip would twist beyond pivotStart (a leg swung round in a jump turns
+      // that foot's target, not the body).
+      const double lag = personStance[i] ? turns.feet[k] : turns.twist[k];
+      const double turn = std::isfinite(lag) ? lag : 0.0;
+      if (!alone || std::abs(turn) <= options_.turnEnd) {
+        pivoting_[k] = false;
+        continue;
+      }
+      if (!pivoting_[k] && std::abs(turn - residual_[k]) >= options_.pivotStart) {
+        pivoting_[k] = true;
+        ++pivots_;
+      }
+      if (!pivoting_[k]) continue;
+      const double most = options_.pivotRate * dt;
+      pivotTurn_[k] = std::clamp(turn, -most, most);
+      residual_[k] = 0.0;
+    }
+  }
+
   bool anyOtherOnGround(int foot) const {
     for (int j = 0; j < feet_; ++j)
       if (j != foot && onGround(j)) return true;
@@ -156,6 +276,13 @@ class ContactSchedule {
   std::array<bool, kMaxFeet> contact_{true, true, true, true}, support_{true, true, true, true};
   std::array<bool, kMaxFeet> grounded_{true, true, true, true};
   std::array<double, kMaxFeet> holding_{};
+  std::array<bool, kMaxFeet> turning_{};     // stepping to turn
+  std::array<double, kMaxFeet> inAir_{};     // s in the air on a step to turn
+  std::array<double, kMaxFeet> residual_{};  // rad: the heading a step to turn left unreached
+  long turnSteps_ = 0;
+  std::array<bool, kMaxFeet> pivoting_{};
+  std::array<double, kMaxFeet> pivotTurn_{};  // rad: this tick's
+  long pivots_ = 0;
   int held_ = 0;
   long delayedLiftOffs_ = 0, forcedLiftOffs_ = 0;
   double longestHold_ = 0.0;

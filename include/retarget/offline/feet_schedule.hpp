@@ -17,6 +17,7 @@
 #include "retarget/io/motion.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
+#include "retarget/lie/so3.hpp"
 #include "retarget/offline/contact_schedule.hpp"
 #include "retarget/offline/stance_detector.hpp"
 
@@ -71,16 +72,23 @@ class RobotFeet {
   // a landing or lifting sole, not support); one with a free axis, the corners of an edge
   static constexpr double kGrounded = 0.002;
 
-  RobotFeet(const PersonStance& person, int feet, bool scheduled)
-      : person_(person), feet_(feet), scheduled_(scheduled && feet > 0), schedule_(feet) {}
+  RobotFeet(const PersonStance& person, int feet, bool scheduled,
+            ContactScheduleOptions options = {})
+      : person_(person), feet_(feet), scheduled_(scheduled && feet > 0), schedule_(feet, options) {}
 
-  /// Frame k's schedule from the robot's posture before it (base, s); `data` is a workspace.
-  void update(std::size_t k, const Model& model, Data& data, const Pose& base,
-              const Eigen::VectorXd& s, const std::vector<Sole>& soles, double interval) {
+  /// Frame k's schedule from the robot's posture before the step (`rt`'s base and joints) and
+  /// the feet's target headings (its last targets: of the frame before); `data` is a workspace,
+  /// `footLinks[i]` the mapped link of foot i (its target gives the sole's heading; −1: none,
+  /// no step to turn for that foot).
+  template <class R>
+  void update(std::size_t k, const R& rt, Data& data, const std::vector<Sole>& soles,
+              const std::array<int, StanceDetector::kMaxFeet>& footLinks, double interval) {
     if (!scheduled_) return;
-    forwardKinematics(model, data, base, s);
+    const Model& model = rt.model();
+    forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
     const Vector3 com = centerOfMass(model, data);
     FeetFlags grounded{};
+    ContactSchedule::Turns turns;
     for (int i = 0; i < feet_; ++i) {
       const Sole& foot = soles[std::size_t(i)];
       const Pose sole = foot.pose(model, data);
@@ -88,9 +96,33 @@ class RobotFeet {
       const int resting = foot.restingCorners(sole, corners.data());
       for (int c = resting; c < 4; ++c) corners[std::size_t(c)] = corners[0];  // the same hull
       grounded[std::size_t(i)] = foot.rests(sole, kGrounded);
+      const int link = footLinks[std::size_t(i)];
+      if (link < 0) continue;
+      // The sole where the link's target would put it: the link's target times the sole's
+      // place on the link now.
+      const Matrix3& linkR = updateFramePlacement(model, data, rt.linkFrame(link)).R;
+      const Matrix3 target = rt.targetOrientation(link) * linkR.transpose() * sole.R;
+      turns.feet[std::size_t(i)] = headingDifference(target, sole.R);
+      const int base = rt.linkMap().headingLink;
+      if (base < 0 || base >= rt.linkCount()) continue;
+      // The base's heading from the sole's, against the first frame's (the neutral posture).
+      const Matrix3& baseR = updateFramePlacement(model, data, rt.linkFrame(base)).R;
+      if (!neutralTwistKnown_[std::size_t(i)]) {
+        neutralTwist_[std::size_t(i)] = headingDifference(baseR, sole.R);
+        neutralTwistKnown_[std::size_t(i)] = true;
+      }
+      turns.twist[std::size_t(i)] = std::remainder(
+          headingDifference(rt.targetOrientation(base), sole.R) - neutralTwist_[std::size_t(i)],
+          2.0 * kPi);
     }
     schedule_.update(person_.stance[k].data(), person_.liftingSoon[k].data(), com.head<2>(),
-                     corners_.data(), interval, grounded.data());
+                     corners_.data(), interval, grounded.data(), &turns);
+  }
+
+  /// The heading of `a`'s x axis less `b`'s, about the vertical, in (−π, π].
+  static double headingDifference(const Matrix3& a, const Matrix3& b) {
+    const Vector3 ax = a.col(0), bx = b.col(0);
+    return std::remainder(std::atan2(ax.y(), ax.x()) - std::atan2(bx.y(), bx.x()), 2.0 * kPi);
   }
 
   bool scheduled() const { return scheduled_; }
@@ -117,6 +149,7 @@ class RobotFeet {
     for (int i = 0; i < feet_; ++i) {
       rt.template constraint<FootContact>().setHeldFlat(i, supporting == 1 && support(k, i));
       rt.template constraint<FootContact>().setStance(i, contact(k, i));
+      if (scheduled_) rt.template constraint<FootContact>().turnAnchor(i, schedule_.pivotTurn(i));
       rt.template constraint<CenterOfMassSupport>().setStance(i, support(k, i));
       rt.template constraint<CenterOfMassSupport>().setContact(i, stance(k, i));
     }
@@ -130,6 +163,9 @@ class RobotFeet {
   bool scheduled_;
   ContactSchedule schedule_;
   std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> corners_{};
+  // Per foot: the base's heading from the sole's at the first frame (rad)
+  std::array<double, StanceDetector::kMaxFeet> neutralTwist_{};
+  std::array<bool, StanceDetector::kMaxFeet> neutralTwistKnown_{};
 };
 
 }  // namespace retarget

@@ -7,8 +7,11 @@
 // a robot that follows the feet stands on a corner. A person's foot that bears weight is flat
 // on the ground: over those frames of the take, the sole's up axis is averaged in the sole's
 // own frame, and the foot's H_R_R turned by the smallest rotation (about a horizontal axis of
-// the sole: its heading is kept) that takes the sole's normal there. Needs the whole take: an
-// offline step, before the first frame.
+// the sole: its heading is kept) that takes the sole's normal there. A turn beyond
+// kMaxLevelling is not made: such a mean is no foot standing flat (a dance on the toes, floor
+// work, a recording whose feet flip), and turning the calibration by it stood iCub's right
+// sole 119° off the person's on CMU 05_06. Needs the whole take: an offline step, before the
+// first frame.
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -19,6 +22,7 @@
 #include "retarget/io/mapping_file.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
+#include "retarget/lie/so3.hpp"
 #include "retarget/offline/feet_schedule.hpp"
 #include "retarget/retargeting/link_map.hpp"
 
@@ -29,11 +33,15 @@ struct FootLevelling {
   int link = -1;     // the mapped link turned (−1: none: no mapped link on the sole's body)
   long frames = 0;   // frames the person's foot bore weight
   double angle = 0;  // rad: the turn applied to the link's H_R_R
+  // rad: the turn the frames of weight asked for (angle, or more than kMaxLevelling: not made)
+  double offLevel = 0;
 };
 
 /// Frames of weight on a foot below which it is left as calibrated: too few to say how the
 /// person's foot stands (a take with the feet in the air, or a second of shuffling).
 inline constexpr double kLevellingSeconds = 0.25;
+/// rad: the largest turn levelling makes (the CMU rest poses ask for 5–27°).
+inline constexpr double kMaxLevelling = 45.0 * kPi / 180.0;
 
 /// Levels each foot of `file` in `map` over the frames `person` says it bears weight (frame 0,
 /// which the schedule counts as stance by default, excluded). A foot is turned only when a
@@ -81,7 +89,9 @@ inline std::vector<FootLevelling> levelFeet(LinkMap& map, const Model& model,
     // normal; in the link's frame that is link_R_sole · C · link_R_soleᵀ.
     const Matrix3 C =
         Eigen::Quaterniond::FromTwoVectors(Vector3::UnitZ(), up.normalized()).toRotationMatrix();
-    out.angle = std::acos(std::clamp(up.normalized().z(), -1.0, 1.0));
+    out.offLevel = std::acos(std::clamp(up.normalized().z(), -1.0, 1.0));
+    if (out.offLevel > kMaxLevelling) continue;
+    out.angle = out.offLevel;
     link.H_R_R = link.H_R_R * link_R_sole * C * link_R_sole.transpose();
   }
   return result;

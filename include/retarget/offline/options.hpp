@@ -56,6 +56,10 @@ struct OfflineOptions {
   // LimbOrder: the hands and the feet kept on their sides (1 cm apart at least) on the frames
   // where the person's are (on by default; --no-limb-order).
   bool limbOrder = true;
+  // With balance: a stance foot alone on the ground pivots when the person turns on theirs (or
+  // in the air) beyond what the hip takes up (offline/contact_schedule.hpp); off (--no-pivot),
+  // the feet never turn on the ground and only the steps to turn follow the person's heading.
+  bool pivots = true;
   double jumpAngle = 60.0 * kPi / 180;
   double baseJumpAngle = 20.0 * kPi / 180;
   double recoveryGain = 0.8;
@@ -90,6 +94,8 @@ struct RetargetingSummary {
   // that lifted after the longest hold anyway, and the longest delay (s).
   long delayedLiftOffs = 0, forcedLiftOffs = 0;
   double longestHold = 0;
+  // With balance: steps taken to turn a foot the person turned on the ground, and pivots.
+  long turnSteps = 0, pivots = 0;
   double baseScale = 0;  // with base position tracking: the leg-length ratio used (else 0)
   // Frames whose written joints moved faster than a joint velocity limit (the constraint's,
   // overrides included) since the frame before: 0 unless `converge` (or smoothing) lets them.
@@ -104,6 +110,8 @@ struct RetargetingSummary {
   // 0: left as calibrated) and the frames of weight it was measured over.
   std::vector<double> footLevelling;
   std::vector<long> footLevellingFrames;
+  // ... and how far off level those frames held it (rad; beyond kMaxLevelling it is not turned)
+  std::vector<double> footOffLevel;
   // Per foot of the mapping file: the axis its sole may rest on an edge about (the ankle cannot
   // turn it; None: held flat).
   std::vector<SoleFreeAxis> soleFreeAxes;

@@ -38,7 +38,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   RetargetingSummary sum;
   const RetargeterOptions options =
       offlineRetargeterOptions(model, file, motion, offline, sum.baseScale);
-  const OfflineFeet feet(model, file, motion, offline);
+  const OfflineFeet feet(model, file, map, motion, offline);
   for (const Sole& sole : feet.soles) sum.soleFreeAxes.push_back(sole.free);
   const PersonStance person =
       personStance(motion, file, feet.segments, feet.count(), offline.preview);
@@ -47,6 +47,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     for (const FootLevelling& l : levelFeet(levelled, model, file, motion, feet.soles, person)) {
       sum.footLevelling.push_back(l.angle);
       sum.footLevellingFrames.push_back(l.frames);
+      sum.footOffLevel.push_back(l.offLevel);
     }
   const OfflineLimbs limbs(model, levelled, motion, offline);
   OfflineRetargeter<ErrorMap> rt(model, levelled, options, JointPositionLimits(model),
@@ -67,7 +68,9 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   // The first frame written as the constraints hold it: the feet put down level.
   if (offline.contacts) putFeetDown(rt, motion.frames.front(), firstInterval(motion));
 
-  RobotFeet robotFeet(person, feet.count(), offline.balance);
+  ContactScheduleOptions scheduleOptions;
+  scheduleOptions.pivots = offline.pivots;
+  RobotFeet robotFeet(person, feet.count(), offline.balance, scheduleOptions);
   Data data(model);  // the posture before each frame, for the schedule
   const double stepRate = offline.contacts ? std::max(rate, offline.contactRate) : rate;
   FrameStepper stepper(motion.frames.front());
@@ -83,7 +86,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     FrameEvents events;
     const double interval = k > 0 ? frame.time - motion.frames[k - 1].time : 0.0;
     if (k > 0) {
-      robotFeet.update(k, model, data, rt.basePose(), rt.jointPositions(), feet.soles, interval);
+      robotFeet.update(k, rt, data, feet.soles, feet.links, interval);
       robotFeet.applyTo(rt, k);
       limbs.applyTo(rt, k, offline.contacts && bothFeetDown(rt.template constraint<FootContact>()));
       stepper.step(rt, motion.frames[k - 1], frame, FrameStepper::substepsAt(interval, stepRate),
@@ -130,6 +133,8 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   sum.delayedLiftOffs = robotFeet.schedule().delayedLiftOffs();
   sum.forcedLiftOffs = robotFeet.schedule().forcedLiftOffs();
   sum.longestHold = robotFeet.schedule().longestHold();
+  sum.turnSteps = robotFeet.schedule().turnSteps();
+  sum.pivots = robotFeet.schedule().pivots();
   return sum;
 }
 

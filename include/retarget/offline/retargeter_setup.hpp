@@ -95,10 +95,13 @@ inline RetargeterOptions offlineRetargeterOptions(const Model& model, const Mapp
 struct OfflineFeet {
   std::vector<Sole> soles;
   std::array<int, StanceDetector::kMaxFeet> segments{-1, -1, -1, -1};
+  // The mapped link that follows each foot's segment (its target heading is the sole's; -1:
+  // none)
+  std::array<int, StanceDetector::kMaxFeet> links{-1, -1, -1, -1};
   FootContact contact;
   CenterOfMassSupport support;
 
-  OfflineFeet(const Model& model, const MappingFile& file, const Motion& motion,
+  OfflineFeet(const Model& model, const MappingFile& file, const LinkMap& map, const Motion& motion,
               const OfflineOptions& offline)
       : contact(model), support(model) {
     if ((offline.contacts || offline.balance) && file.feet.empty())
@@ -117,6 +120,8 @@ struct OfflineFeet {
       segments[i] = motion.findSegment(f.human);
       if (segments[i] < 0)
         throw Error(at + ": the motion has no segment '" + f.human + "' (set 'human')");
+      if (const MappedLink* link = map.linkFollowing(f.human))
+        links[i] = static_cast<int>(link - map.links.data());
       if (offline.contacts)
         contact.setFreeAxis(contact.addFoot(f.frame, f.length, f.width, f.offset),
                             soles.back().free);
@@ -138,7 +143,9 @@ struct OfflineFeet {
 struct OfflineLimbs {
   static constexpr double kPreview = 0.1;  // s
   LimbOrder order;
-  std::vector<std::array<bool, LimbOrder::kMaxPairs>> ordered;  // per frame and pair
+  // Per frame and pair: seconds until the person's ends are on their sides (0: they are; +inf:
+  // not again)
+  std::vector<std::array<double, LimbOrder::kMaxPairs>> untilOrdered;
   int feetPair = -1;
 
   OfflineLimbs(const Model& model, const LinkMap& map, const Motion& motion,
@@ -156,8 +163,10 @@ struct OfflineLimbs {
       segments[static_cast<std::size_t>(pair)] = {l->segment, r->segment};
       if (end == "Foot") feetPair = pair;
     }
-    // The person's sides per frame (none known without positions), then the preview.
-    ordered.assign(motion.frames.size(), {});
+    // The person's sides per frame (none known without positions), then the time to the next
+    // frame where they are on their sides.
+    constexpr double never = std::numeric_limits<double>::infinity();
+    std::vector<std::array<bool, LimbOrder::kMaxPairs>> ordered(motion.frames.size());
     for (std::size_t k = 0; k < motion.frames.size(); ++k) {
       const std::vector<Vector3>& at = motion.frames[k].positions;
       const auto has = [&](int segment) { return segment < static_cast<int>(at.size()); };
@@ -171,26 +180,30 @@ struct OfflineLimbs {
               (at[std::size_t(pair[0])] - at[std::size_t(pair[1])]).dot(lateral) >= 0.0;
       }
     }
+    untilOrdered.assign(motion.frames.size(), {never, never});
     for (int i = 0; i < order.pairCount(); ++i) {
-      double nextOrdered = -1.0;  // time of the next frame that is ordered
+      double next = never;  // time of the next frame that is ordered
       for (std::size_t k = motion.frames.size(); k-- > 0;) {
-        bool& o = ordered[k][std::size_t(i)];
-        if (o)
-          nextOrdered = motion.frames[k].time;
-        else if (nextOrdered >= 0.0 && nextOrdered - motion.frames[k].time <= kPreview)
-          o = true;
+        if (ordered[k][std::size_t(i)]) next = motion.frames[k].time;
+        untilOrdered[k][std::size_t(i)] = next - motion.frames[k].time;
       }
     }
   }
 
-  /// Frame k's order on the retargeter's LimbOrder. `feetHeld`: both feet are down, held where
-  /// they stand (FootContact), which no step can reorder: the feet's row would only be
-  /// infeasible.
+  /// Frame k's order on the retargeter's LimbOrder: a pair is ordered from kPreview before the
+  /// person's ends are on their sides, or earlier by the time the robot's own ends, crossed by
+  /// as much as they are, take to part at LimbOrder's return speed (a robot whose feet crossed
+  /// 18 cm while the person's crossed 10 did not part in time for the person's). `feetHeld`:
+  /// both feet are down, held where they stand (FootContact), which no step can reorder: the
+  /// feet's row would only be infeasible.
   template <class R>
   void applyTo(R& rt, std::size_t k, bool feetHeld) const {
     LimbOrder& o = rt.template constraint<LimbOrder>();
-    for (int i = 0; i < o.pairCount(); ++i)
-      o.setOrdered(i, ordered[k][std::size_t(i)] && !(i == feetPair && feetHeld));
+    for (int i = 0; i < o.pairCount(); ++i) {
+      const double behind = std::max(0.0, LimbOrder::kMargin - o.separation(i));
+      const double lead = kPreview + behind / LimbOrder::kReturnSpeed;
+      o.setOrdered(i, untilOrdered[k][std::size_t(i)] <= lead && !(i == feetPair && feetHeld));
+    }
   }
 };
 
