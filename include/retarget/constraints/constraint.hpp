@@ -21,6 +21,10 @@
 //   - optionally `void project(Eigen::VectorXd& s) const noexcept`, called on the joint
 //     coordinates after integration (position limits use it to remove the last ulp of
 //     round-off, so that outputs never leave the limits);
+//   - optionally `void rowsRelaxed() noexcept`, called after a step whose QP could not hold
+//     this constraint's rows and held or dropped them (constraint_rows.hpp), so that a
+//     constraint that predicts from its rows' effect (FootContact) does not take what the
+//     step did for what its rows asked;
 //   - optionally `static constexpr bool readsBodyPositions = false` for a constraint that reads
 //     no body position from the context's Data (joint or base velocities only): when every
 //     constraint says so, the retargeter's forward kinematics skips the positions.

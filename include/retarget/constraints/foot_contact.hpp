@@ -25,7 +25,13 @@
 // (K = 1/dt: the linearisation's drift of each step is undone by the next), and the correction
 // speed is capped (0.25 m/s, 1 rad/s), so that a foot that touched down tilted or above the
 // ground is put down at a pace the joint velocity limits allow — a correction in one step
-// could make the rows infeasible, and then relaxed.
+// could make the rows infeasible, and then relaxed. The linearisation's drift of a step is
+// second order in it and repeats while the body moves on as it did: each held sole's target
+// velocity subtracts the drift the step before left (measured against where its rows put it),
+// so that a stance sole does not jitter by it while a leg swings fast — on a leg with six
+// joints or more (with fewer, the rows' span leans on the base and the other foot, which a
+// compensation may leave), and not after a step whose rows the QP could not hold
+// (rowsRelaxed: the sole then did not do what the rows asked).
 //
 // A sole with a free axis (setFreeAxis: an ankle that pitches and does not roll, say; see
 // sole_free_axis.hpp) cannot be held flat by its ankle, only by turning the whole leg. While
@@ -75,7 +81,15 @@ class FootContact {
 
   enum class Phase { Landing, Down, Lifting, Swing };
 
-  explicit FootContact(const Model& model) : frames_(model) { jacobian_.setZero(6, model.nv()); }
+  explicit FootContact(const Model& model) : frames_(model) {
+    jacobian_.setZero(6, model.nv());
+    for (const Frame& frame : model.frames()) {
+      int joints = 0;
+      for (int b = frame.body; b > 0; b = model.body(b).parent)
+        joints += model.body(b).type != JointType::Fixed;
+      jointsAbove_.push_back(joints);
+    }
+  }
 
   /// Adds a foot: its sole frame (a URDF link whose origin is on the sole, z along the leg, or
   /// `offset` from it: the sole's centre in the frame) and the sole's rectangle, length × width
@@ -86,6 +100,7 @@ class FootContact {
     const int frame = frames_.index(soleFrame, "FootContact");
     Foot foot;
     foot.sole = Sole::make(frame, soleFrame, length, width, offset, "FootContact");
+    foot.compensated = jointsAbove_[static_cast<std::size_t>(frame)] >= 6;
     feet_.push_back(foot);
     return static_cast<int>(feet_.size()) - 1;
   }
@@ -161,6 +176,12 @@ class FootContact {
     gain_ = gain;
   }
 
+  /// The last step held or dropped these rows (constraint.hpp): what the soles did is not what
+  /// the rows asked, so no drift is told from it.
+  void rowsRelaxed() noexcept {
+    for (Foot& foot : feet_) foot.predicted = false;
+  }
+
   /// Where stance foot `foot` is held (world; z = 0).
   const Pose& anchor(int foot) const { return feet_[static_cast<std::size_t>(foot)].anchor; }
 
@@ -198,9 +219,10 @@ class FootContact {
             foot.sole.lowestCorner(sole) >= kClearance - kClearanceSlack)
           foot.phase = Phase::Swing;
       }
-      if (foot.phase == Phase::Swing)
+      if (foot.phase == Phase::Swing) {
+        foot.predicted = false;
         swingRows(foot, sole, c.dt, p, row);
-      else
+      } else
         heldRows(foot, sole, K, c.dt, down > (foot.phase == Phase::Down), held > 1, p, equality,
                  row);
     }
@@ -211,6 +233,9 @@ class FootContact {
   // target geometrically)
   static constexpr double kClearanceSlack = 1e-4;
   static constexpr double kGroundedSlack = 1e-4;  // m: a sole down this close to z = 0 is on it
+  // The largest drift of one step compensated (m, rad): beyond, the sole was moved by more than
+  // the linearisation (rows relaxed, or a posture set from outside)
+  static constexpr double kMaxDrift = 1e-3, kMaxTurnDrift = 0.01;
 
   struct Foot {
     Sole sole;
@@ -219,6 +244,16 @@ class FootContact {
     bool grounded = false;  // down, level and on the ground at the last step's start
     double lifting = 0.0;   // s since the lift-off
     Pose anchor;
+    // Held: where the last step's rows put the sole's held point (and orientation), to tell
+    // the linearisation's drift
+    bool predicted = false, predictedRelaxed = false;
+    // Six joints or more between the base and the sole: the leg moves the sole in 6-D by
+    // itself. With fewer, the rows' rank leans on the base and the other foot, and a drift
+    // compensation outside their span made the rows infeasible (a 5-joint leg held flat).
+    bool compensated = true;
+    Vector3 predictedPivot = Vector3::Zero(), predictedAt = Vector3::Zero();
+    Matrix3 predictedR = Matrix3::Identity();
+    double predictedDt = 0.0;
   };
 
   /// Landing, down or lifting: the sole's 6-D velocity held to its target's correction (5-D
@@ -265,14 +300,28 @@ class FootContact {
     target.z() = std::max(0.0, pivotAt.z() - lowest);
     if (foot.phase == Phase::Landing) target.z() += kHover;  // turned flat just above the ground
     if (foot.phase == Phase::Lifting) target.z() += kClearance;
+    // The drift the linearisation left on the last step, expected again on this one (the
+    // body moves on much as it did): compensated, so that the sole stays where it is held
+    // instead of jittering by it (Atlas kicking on 05_14_daz at 480 steps/s: ±0.5 mm, its
+    // corners' path 12.1 mm over one stance; 6.0 mm compensated).
+    Vector3 drift = Vector3::Zero(), turnDrift = Vector3::Zero();
+    if (foot.compensated && foot.predicted && foot.predictedPivot == pivot &&
+        foot.predictedDt > 0.0) {
+      const double scale = (dt / foot.predictedDt) * (dt / foot.predictedDt);  // drift ∝ dt²
+      drift = scale * (pivotAt - foot.predictedAt);
+      turnDrift = scale * log(sole.R * foot.predictedR.transpose());
+      if (drift.norm() > kMaxDrift) drift.setZero();  // no linearisation's: a relaxed step, or
+      if (turnDrift.norm() > kMaxTurnDrift || relaxed || foot.predictedRelaxed)  // moved outside
+        turnDrift.setZero();  // (a relaxed sole's turn is free: nothing predicted)
+    }
     Eigen::Matrix<double, 6, 1> y;
-    y.head<3>() = K * (target - pivotAt);
+    y.head<3>() = K * (target - pivotAt) - drift / dt;
     const double speed = y.head<3>().norm();
     if (speed > maxSpeed_) y.head<3>() *= maxSpeed_ / speed;
     p.C.middleRows<3>(equality) = jacobian_.topRows<3>();
     if (!pivot.isZero())
       p.C.middleRows<3>(equality).noalias() -= hat(sole.R * pivot) * jacobian_.bottomRows<3>();
-    const Vector3 rotation = K * log(held * sole.R.transpose());
+    const Vector3 rotation = K * log(held * sole.R.transpose()) - turnDrift / dt;
     if (relaxed) {  // the turn about the free axis left out: the other two axes' rows
       const Vector3 u = sole.R * (Vector3::UnitX() + Vector3::UnitY() - axis), w = sole.R.col(2);
       y[3] = u.dot(rotation);
@@ -291,6 +340,13 @@ class FootContact {
       p.C.middleRows<3>(equality + 3) = jacobian_.bottomRows<3>();
     }
     p.d.segment<6>(equality) = y;
+    // Where the rows put the sole after the step (ω applied in the world: R ← exp(ω dt) R).
+    foot.predicted = true;
+    foot.predictedPivot = pivot;
+    foot.predictedDt = dt;
+    foot.predictedAt = pivotAt + dt * y.head<3>();
+    foot.predictedR = exp(dt * y.tail<3>()) * sole.R;
+    foot.predictedRelaxed = relaxed;
     if (pivot.isZero()) return;
     // On an edge: the opposite edge's corners stay above the ground after the step.
     int k = 0;
@@ -326,6 +382,7 @@ class FootContact {
   }
 
   FrameNames frames_;
+  std::vector<int> jointsAbove_;  // per frame: the moving joints between it and the base
   std::vector<Foot> feet_;
   double gain_ = std::numeric_limits<double>::infinity();
   double maxSpeed_ = 0.25, maxTurnRate_ = 3.0;  // m/s, rad/s: the correction's caps

@@ -63,8 +63,11 @@ struct ContactScheduleOptions {
   double turnStart = 25.0 * kPi / 180.0;
   double turnEnd = 5.0 * kPi / 180.0;
   double turnTimeout = 0.5;
-  double pivotStart = 45.0 * kPi / 180.0;  // rad
-  double pivotRate = 3.0;                  // rad/s
+  // rad. At 45° iCub pivoted (and skated 39 and 22 mm) on CMU 05_14_daz and 13_26, which it
+  // follows without a pivot (0.2 mm) with 0.3° more error; on 131_03 Atlas's steps not Ok
+  // went 1046 at 45°, 0 at 60°, 5 at 75° (iCub's 2), 1061 at 90°.
+  double pivotStart = 60.0 * kPi / 180.0;
+  double pivotRate = 3.0;  // rad/s
   bool pivots = true;
 };
 

@@ -21,9 +21,10 @@ struct OfflineOptions {
   double preview = 0.3;
   double transferSpeed = 0.5;
   // With contacts: steps per second at least (substeps with interpolated targets), since the
-  // linearised contact drifts by O(dt²) per step: at 120 Hz a stance foot slipped 3–14 mm on
-  // CMU clips, at 480 Hz 0.2–1.3 mm.
-  double contactRate = 480.0;
+  // linearised contact drifts by O(dt²) per step. FootContact compensates the drift each step
+  // repeats; what is left where the motion changes at a frame made a stance sole's corners
+  // jitter along 6.0 mm of ground on CMU 05_14_daz onto Atlas at 480 Hz, 0.7 mm at 960.
+  double contactRate = 960.0;
   // rad per frame: the smoothing filter's spike rejection (with smooth > 0 only)
   double maxJump = std::numeric_limits<double>::infinity();
   // The floating base follows the person's pelvis (the mapping's base segment), its travel

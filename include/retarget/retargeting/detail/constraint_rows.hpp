@@ -154,6 +154,20 @@ class ConstraintRows {
     return relaxed;
   }
 
+  /// Tells each constraint that has `rowsRelaxed()` (constraint.hpp) and whose bit is set in
+  /// `relaxed` that its rows were held or dropped in this step.
+  static void notifyRelaxed(std::tuple<Constraints...>& constraints,
+                            std::uint32_t relaxed) noexcept {
+    if (relaxed == 0) return;
+    int k = 0;
+    const auto notifyOne = [&](auto& c) {
+      if constexpr (requires { c.rowsRelaxed(); })
+        if (relaxed & (1u << k)) c.rowsRelaxed();
+      ++k;
+    };
+    std::apply([&](auto&... c) { (notifyOne(c), ...); }, constraints);
+  }
+
  private:
   struct RowBlock {
     int first = 0, count = 0;                  // inequality rows of A

@@ -227,6 +227,7 @@ struct RetargeterCore {
     const std::uint32_t relaxed =
         unsolved && !onTree ? rows.relax(backend, problem, solution, status) : 0;
     out.relaxedConstraints |= relaxed;
+    rows.notifyRelaxed(constraints, relaxed);
     Status result = relaxed != 0 ? Status::ConstraintsInfeasible : Status::Ok;
     switch (status) {
       case QpStatus::Optimal:
