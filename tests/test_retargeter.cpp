@@ -493,17 +493,22 @@ TEST_CASE("Coupling rows hold after integration", "[retargeter]") {
 namespace {
 
 /// A second row constraint type (the same rows as LinearJointCoupling under another name), so
-/// that two conflicting row sets can be given priorities by their order in Constraints...
+/// that two conflicting row sets can be given priorities by their order in Constraints...; it
+/// counts the steps that told it its rows were relaxed (constraint.hpp, rowsRelaxed).
 struct OtherCoupling : LinearJointCoupling {
   using LinearJointCoupling::LinearJointCoupling;
+  int relaxedSteps = 0;
+  void rowsRelaxed() noexcept { ++relaxedSteps; }
 };
 static_assert(RetargetingConstraint<OtherCoupling>);
 
 /// One step from shoulder pitch + roll = 0.55 with two row sets that cannot both hold
-/// (p + r ≤ 0.5 and p + r ≥ 0.6): returns p + r after the step, status and relaxed mask.
+/// (p + r ≤ 0.5 and p + r ≥ 0.6): returns p + r after the step, status, relaxed mask and how
+/// many steps told OtherCoupling that its rows were relaxed.
 template <class First, class Second>
-std::tuple<double, Status, std::uint32_t> conflictingRows(double firstBound, double secondBound,
-                                                          double firstSign, double secondSign) {
+std::tuple<double, Status, std::uint32_t, int> conflictingRows(double firstBound,
+                                                               double secondBound, double firstSign,
+                                                               double secondSign) {
   const Model model = humanoid();
   const LinkMap map = test::selfMap(model);
   First first(model);
@@ -521,7 +526,8 @@ std::tuple<double, Status, std::uint32_t> conflictingRows(double firstBound, dou
   WildTargets wild(static_cast<int>(map.segments.size()), 4);
   REQUIRE(rt.setTargets(wild.next()) == Status::Ok);
   const Status status = rt.step(0.05);
-  return {rt.jointPositions()[pitch] + rt.jointPositions()[roll], status, rt.relaxedConstraints()};
+  return {rt.jointPositions()[pitch] + rt.jointPositions()[roll], status, rt.relaxedConstraints(),
+          rt.template constraint<OtherCoupling>().relaxedSteps};
 }
 
 }  // namespace
@@ -529,26 +535,29 @@ std::tuple<double, Status, std::uint32_t> conflictingRows(double firstBound, dou
 TEST_CASE("Conflicting rows: the later constraint is relaxed, the earlier holds", "[retargeter]") {
   // Guards the fixed priority order of the infeasibility fallback: constraints listed
   // first win; the step reports ConstraintsInfeasible and which constraint gave way; the bounds
-  // (joint limits) are never relaxed.
+  // (joint limits) are never relaxed; the constraint relaxed, and only it, is told so.
   {  // p + r ≤ 0.5 first (bit 2), p + r ≥ 0.6 second (bit 3): the second gives way
-    const auto [sum, status, relaxed] =
+    const auto [sum, status, relaxed, told] =
         conflictingRows<LinearJointCoupling, OtherCoupling>(0.5, -0.6, 1.0, -1.0);
     CHECK(status == Status::ConstraintsInfeasible);
     CHECK(relaxed == (1u << 3));
+    CHECK(told == 1);
     CHECK(sum <= 0.5 + 1e-9);
   }
   {  // the same rows in the other order: now p + r ≥ 0.6 holds
-    const auto [sum, status, relaxed] =
+    const auto [sum, status, relaxed, told] =
         conflictingRows<OtherCoupling, LinearJointCoupling>(-0.6, 0.5, -1.0, 1.0);
     CHECK(status == Status::ConstraintsInfeasible);
     CHECK(relaxed == (1u << 3));
+    CHECK(told == 0);  // OtherCoupling (bit 2) held
     CHECK(sum >= 0.6 - 1e-9);
   }
   {  // compatible rows: nothing relaxed
-    const auto [sum, status, relaxed] =
+    const auto [sum, status, relaxed, told] =
         conflictingRows<LinearJointCoupling, OtherCoupling>(0.7, -0.4, 1.0, -1.0);
     CHECK(status == Status::Ok);
     CHECK(relaxed == 0);
+    CHECK(told == 0);
     CHECK(sum <= 0.7 + 1e-9);
     CHECK(sum >= 0.4 - 1e-9);
   }
