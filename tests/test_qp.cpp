@@ -473,16 +473,17 @@ TEST_CASE("TreeActiveSet: KKT holds and the optimum equals ActiveSet's, cold and
       RC_ASSERT(dense.solve(d, sd) == QpStatus::Optimal);
       RC_ASSERT(kktResiduals(d, st).worst() < 1e-9);
       // The same optimum: the same objective to round-off, and the same point as far as the
-      // conditioning fixes it. With regularisers down to 1e-6 and weights up to 1e3, H's
-      // condition reaches 5e8: along its flattest direction (λ_min) two points whose objectives
-      // agree to round-off ε_f can be sqrt(2 ε_f / λ_min) apart (measured: 2.8e-4 with a
-      // degenerate bound, same objective to 15 digits), so the point is compared within that.
-      const auto objective = [&](const Eigen::VectorXd& x) {
-        return 0.5 * x.dot(d.H * x) + d.g.dot(x);
-      };
-      const double ft = objective(st.x), fd = objective(sd.x);
-      const double roundOff = 1e-12 * (1.0 + std::abs(fd));
-      RC_ASSERT(std::abs(ft - fd) <= roundOff);
+      // conditioning fixes it. The objectives' gap is taken as (x_t − x_d)ᵀ(½H(x_t + x_d) + g),
+      // exact to round-off in x_t − x_d; f(x_t) − f(x_d) is not: each f sums terms far larger
+      // than itself (f −9.6e6 evaluated 1e-4 apart at two points whose gap is 1e-14). Measured
+      // over 2.4e6 problems: gap ≤ 4.6e-15 (1 + |f|). With regularisers down to 1e-6 and weights
+      // up to 1e3, H's condition reaches 5e8: along its flattest direction (λ_min) two points
+      // whose objectives agree to ε_f can be sqrt(2 ε_f / λ_min) apart (measured: 1e-3 with a
+      // degenerate bound), so the point is compared within that.
+      const double fd = 0.5 * sd.x.dot(d.H * sd.x) + d.g.dot(sd.x);
+      const double gap = (st.x - sd.x).dot(0.5 * (d.H * (st.x + sd.x)) + d.g);
+      const double roundOff = 2e-14 * (1.0 + std::abs(fd));
+      RC_ASSERT(std::abs(gap) <= roundOff);
       const double lambdaMin =
           Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(d.H, Eigen::EigenvaluesOnly)
               .eigenvalues()
