@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config libeigen3-dev liburdfdom-dev libtinyxml2-dev
           libyaml-cpp-dev catch2 librapidcheck-dev liborocos-kdl-dev libkdl-parser-dev
-          libbenchmark-dev "$@")
+          libbenchmark-dev libmujoco-dev "$@")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -5,6 +5,10 @@ find_package(rapidcheck REQUIRED)
 find_library(OROCOS_KDL_LIBRARY orocos-kdl REQUIRED)
 find_library(KDL_PARSER_LIBRARY kdl_parser REQUIRED)
 find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp REQUIRED)
+# MuJoCo (Debian libmujoco-dev): the independent reading of MJCF files the MJCF tests compare to.
+# Its CMake file names an include folder Debian does not ship (qhull's): link it directly.
+find_library(MUJOCO_LIBRARY mujoco REQUIRED)
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
 
 add_executable(retarget_tests
   main.cpp
@@ -23,10 +27,11 @@ add_executable(retarget_tests
   test_calibration.cpp
   test_recovery.cpp
   test_limb_order.cpp
+  test_mjcf.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
-  rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY})
-target_include_directories(retarget_tests PRIVATE ${KDL_PARSER_INCLUDE_DIR})
+  rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY} ${MUJOCO_LIBRARY})
+target_include_directories(retarget_tests PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${MUJOCO_INCLUDE_DIR})
 target_compile_definitions(retarget_tests PRIVATE
   RETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RETARGET_SHARED_DATA="${RETARGET_SHARED_DATA}")
@@ -91,6 +96,12 @@ if(TARGET retarget_cli)
   set_tests_properties(cli.demo PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*demo.csv")
   add_test(NAME cli.info COMMAND retarget_cli info ${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf)
   set_tests_properties(cli.info PROPERTIES PASS_REGULAR_EXPRESSION "32 independent joints")
+  if(EXISTS ${RETARGET_SHARED_DATA}/robots/mjcf/fourier_n1/n1.xml)
+    # An MJCF file is told from a URDF by its root element; its free joint makes the base float.
+    add_test(NAME cli.info_mjcf COMMAND retarget_cli info ${RETARGET_SHARED_DATA}/robots/mjcf/fourier_n1/n1.xml)
+    set_tests_properties(cli.info_mjcf PROPERTIES PASS_REGULAR_EXPRESSION
+      "robot 'N1' [^\n]*: 30 links, 23 independent joints, nv = 29, floating base, mass 39.727 kg")
+  endif()
   add_test(NAME cli.bad_motion COMMAND retarget_cli run
     --robot ${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf
     --map ${PROJECT_SOURCE_DIR}/configs/retarget_humanoid.yaml

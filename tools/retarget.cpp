@@ -1,10 +1,10 @@
 // The `retarget` command: retargeting from files.
-//   retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
+//   retarget run --robot R.{urdf,xml} --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv
 //                [--error-map skewvee|log|quaternion] [--rate HZ] [--report report.html]
 //                [--contacts] [--balance] [--base-position] [--smooth SECONDS]
 //                [--max-jump RAD] [--converge] [--metrics quality.json] [--no-jump-recovery]
 //                [--no-foot-levelling] [--no-limb-order] [--no-pivot]
-//   retarget info R.urdf [--fixed]
+//   retarget info R.{urdf,xml} [--fixed]
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
 
@@ -13,7 +13,7 @@
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/mvnx.hpp>
 #include <retarget/io/mvnx_writer.hpp>
-#include <retarget/model/urdf.hpp>
+#include <retarget/model/load_robot.hpp>
 #include <retarget/offline/retarget_motion.hpp>
 #include <retarget/retarget.hpp>
 
@@ -215,7 +215,7 @@ int run(const RunOptions& options) {
   if (!(o.offline.smooth > 0)) o.offline.smooth = file.offline.smooth;
   if (std::isfinite(o.offline.maxJump) && !(o.offline.smooth > 0))
     throw Error("--max-jump is the smoothing filter's spike rejection: give --smooth too");
-  const Model model = loadUrdf(o.robot, file.floatingBase ? Base::Floating : Base::Fixed);
+  const Model model = loadRobot(o.robot, file.floatingBase ? Base::Floating : Base::Fixed);
   const Motion motion = loadMotion(o.motion);
   CalibrationPosture posture;
   const LinkMap map = resolveMapping(file, model, motion, &posture);
@@ -338,20 +338,35 @@ int run(const RunOptions& options) {
 }
 
 int info(const std::string& urdf, bool fixed) {
-  const Model model = loadUrdf(urdf, fixed ? Base::Fixed : Base::Floating);
+  // A URDF does not say whether its root floats (floating unless --fixed); an MJCF file does.
+  const Model model = fixed                                    ? loadRobot(urdf, Base::Fixed)
+                      : robotFormat(urdf) == RobotFormat::Mjcf ? loadMjcf(urdf)
+                                                               : loadUrdf(urdf, Base::Floating);
   std::printf("robot '%s' (%s): %d links, %d independent joints, nv = %d, %s base, mass %.3f kg\n",
               model.name().c_str(), urdf.c_str(), model.frameCount(), model.variableCount(),
               model.nv(), model.floatingBase() ? "floating" : "fixed", model.totalMass());
-  std::printf("joints (independent coordinates; mimic joints follow them):\n");
-  std::printf("  %-28s %-10s %10s %10s %10s %10s\n", "name", "type", "lower", "upper", "velocity",
-              "effort");
-  for (const Variable& v : model.variables())
-    std::printf("  %-28s %-10s %10.4f %10.4f %10.4f %10.4f\n", v.name.c_str(), toString(v.type),
-                v.limits.lower, v.limits.upper, v.limits.velocity, v.limits.effort);
-  std::printf("links (mass kg; moved by joint):\n");
-  for (const Frame& f : model.frames())
-    std::printf("  %-32s %8.3f  %s\n", f.name.c_str(), f.inertial.mass,
-                f.body == 0 ? "(base)" : model.body(f.body).joint.c_str());
+  // The zero posture, in the base frame: what a mapping's calibration joints start from.
+  Data data(model);
+  forwardKinematics(model, data, Pose::identity(), Eigen::VectorXd::Zero(model.variableCount()));
+  updateFramePlacements(model, data);
+  std::printf(
+      "joints (independent coordinates; mimic joints follow them; axis in the base frame "
+      "at zero):\n");
+  std::printf("  %-28s %-10s %9s %9s %9s %9s  %s\n", "name", "type", "lower", "upper", "velocity",
+              "effort", "axis");
+  for (const Variable& v : model.variables()) {
+    const Vector3& a = data.axis[v.body];
+    std::printf("  %-28s %-10s %9.4f %9.4f %9.4f %9.4f  %+.3f %+.3f %+.3f\n", v.name.c_str(),
+                toString(v.type), v.limits.lower, v.limits.upper, v.limits.velocity,
+                v.limits.effort, a.x(), a.y(), a.z());
+  }
+  std::printf("links (mass kg; moved by joint; position in the base frame at zero, m):\n");
+  for (int i = 0; i < model.frameCount(); ++i) {
+    const Frame& f = model.frame(i);
+    const Vector3& p = data.oMf[i].p;
+    std::printf("  %-32s %8.3f  %-28s %+.3f %+.3f %+.3f\n", f.name.c_str(), f.inertial.mass,
+                f.body == 0 ? "(base)" : model.body(f.body).joint.c_str(), p.x(), p.y(), p.z());
+  }
   return 0;
 }
 
@@ -377,13 +392,13 @@ void usage() {
   std::fprintf(
       stderr,
       "usage:\n"
-      "  retarget run --robot R.urdf --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv\n"
+      "  retarget run --robot R.{urdf,xml} --map M.yaml --motion FILE.{mvnx,bvh} --out joints.csv\n"
       "               [--error-map skewvee|log|quaternion] [--rate HZ] [--report page.html]\n"
       "               [--contacts] [--balance] [--base-position] [--smooth SECONDS]\n"
       "               [--max-jump RAD] [--converge] [--metrics quality.json]\n"
       "               [--no-jump-recovery] [--no-foot-levelling] [--no-limb-order]\n"
       "               [--no-pivot]\n"
-      "  retarget info R.urdf [--fixed]\n"
+      "  retarget info R.{urdf,xml} [--fixed]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
 
