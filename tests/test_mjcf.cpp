@@ -15,9 +15,13 @@
 #include <random>
 #include <set>
 
+#include "retarget/io/bvh.hpp"
+#include "retarget/io/mapping.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
-#include "retarget/model/mjcf.hpp"
+#include "retarget/model/load_robot.hpp"
+#include "retarget/offline/retarget_motion.hpp"
+#include "retarget/quality/motion_quality.hpp"
 #include "support.hpp"
 
 using namespace retarget;
@@ -418,4 +422,50 @@ TEST_CASE("MJCF: what the reader does not support is an error naming the element
         "robot.xml: not an MJCF file: the root element is not <mujoco>");
   CHECK(fails("<mujoco>\n<worldbody>\n</mujoco>") ==
         "robot.xml:2: not a valid MJCF: malformed XML (XML_ERROR_MISMATCHED_ELEMENT)");
+}
+
+TEST_CASE("MJCF robots retarget a CMU clip with their shipped mappings", "[mjcf][data]") {
+  // Guards the MJCF robots end to end, the reader and each mapping file (links, calibration
+  // joints, feet): 02_01 onto each, within its joint limits, no NaN, no crossed feet, and the
+  // mean link error within 1.5× what was measured (Apollo 5.58°, Berkeley 3.01°, N1 4.60°).
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: no MJCF robots to run");
+    return;
+  }
+  const auto mjcf = test::sharedData() / "robots/mjcf";
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/02_01.bvh").string());
+  const std::vector<std::tuple<std::string, std::string, double>> robots = {
+      {"apptronik_apollo/apptronik_apollo.xml", "apollo.yaml", 5.58},
+      {"berkeley_humanoid/berkeley_humanoid.xml", "berkeley_humanoid.yaml", 3.01},
+      {"fourier_n1/n1.xml", "fourier_n1.yaml", 4.60}};
+  for (const auto& [robot, config, measured] : robots) {
+    CAPTURE(robot);
+    const MappingFile file = loadMapping((test::sourceDir() / "configs" / config).string());
+    const Model model = loadRobot((mjcf / robot).string(), Base::Floating);
+    CalibrationPosture posture;
+    const LinkMap map = resolveMapping(file, model, motion, &posture);
+    std::vector<SoleRectangle> soles;
+    for (const MappingFile::Foot& foot : file.feet)
+      soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
+    REQUIRE(soles.size() == 2);
+    MotionQuality quality(model, QualitySetup::from(model, map, soles));
+    long outside = 0, nonFinite = 0;
+    const RetargetingSummary summary = retargetMotion<LogMap>(
+        model, file, map, motion, 0.0,
+        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
+          quality.add(f.time, base, s, f);
+          nonFinite += !s.allFinite() || !base.p.allFinite() || !base.R.allFinite();
+          for (int i = 0; i < model.variableCount(); ++i)
+            outside +=
+                s[i] < model.variable(i).limits.lower || s[i] > model.variable(i).limits.upper;
+        });
+    const double mean = summary.meanOverLinks() * 180.0 / kPi;
+    std::printf("02_01 onto %s: mean link error %.3f deg\n", model.name().c_str(), mean);
+    CHECK(summary.frames == long(motion.frames.size()));
+    CHECK(summary.notOk == 0);
+    CHECK(nonFinite == 0);
+    CHECK(outside == 0);
+    CHECK(quality.clip().feetCrossed == 0);
+    CHECK(mean < 1.5 * measured);
+  }
 }
