@@ -23,6 +23,8 @@ calibration:
   - {frame: npose}
   - {frame: tpose, joints: {l_shoulder_aa: 1.5708, r_shoulder_aa: -1.5708}}
   - {frame: identity, joints: {l_shoulder_aa: 1.5708, r_shoulder_aa: -1.5708}}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest, joints: {l_shoulder_aa: 1.5708, r_shoulder_aa: -1.5708}}
 # MJCF gives no velocity limits.
 joint_velocity_limit: 12.0
 # Balance and contacts: the file's sole corner sites (*_foot_fr, _br, _fl, _bl) sit in one frame

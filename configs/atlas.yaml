@@ -24,6 +24,8 @@ calibration:   # ely π/2: Atlas's elbows then bend forward, as a person's do in
   - {frame: identity, joints: {l_arm_ely: 1.5708, r_arm_ely: 1.5708}}
   - {frame: npose, joints: {l_arm_shx: -1.5708, r_arm_shx: 1.5708, l_arm_ely: 1.5708,
                             r_arm_ely: 1.5708}}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest, joints: {l_arm_ely: 1.5708, r_arm_ely: 1.5708}}
 # Balance and contacts (retarget run --contacts --balance): Atlas has no sole link; the sole
 # centre is Drake's l_foot_sole / r_foot_sole <frame> point of the same file. 24 × 12 cm.
 feet:

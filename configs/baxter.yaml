@@ -17,3 +17,6 @@ calibration:   # e0 ∓π/2: Baxter's elbows then bend forward, as a person's do
                             right_e0: 1.5708}}
   - {frame: identity, joints: {left_s0: 0.7854, right_s0: -0.7854, left_e0: -1.5708,
                                right_e0: 1.5708}}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest, joints: {left_s0: 0.7854, right_s0: -0.7854, left_e0: -1.5708,
+                           right_e0: 1.5708}}

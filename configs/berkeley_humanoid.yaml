@@ -15,6 +15,8 @@ calibration:
   - {frame: npose}
   - {frame: tpose}
   - {frame: identity}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest}
 # MJCF gives no velocity limits.
 joint_velocity_limit: 12.0
 # Balance and contacts: the sites LL_FOOT and LR_FOOT sit at the centre of the soles' collision

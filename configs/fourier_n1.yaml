@@ -26,6 +26,9 @@ calibration:
   - {frame: identity, joints: {left_shoulder_roll_joint: 1.5708,
                                right_shoulder_roll_joint: -1.5708,
                                left_elbow_pitch_joint: 1.5708, right_elbow_pitch_joint: 1.5708}}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest, joints: {left_shoulder_roll_joint: 1.5708, right_shoulder_roll_joint: -1.5708,
+                           left_elbow_pitch_joint: 1.5708, right_elbow_pitch_joint: 1.5708}}
 # MJCF gives no velocity limits.
 joint_velocity_limit: 12.0
 # Balance and contacts: the feet collide through meshes only, which are not in the file. The

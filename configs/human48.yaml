@@ -30,4 +30,6 @@ calibration:
   - {frame: identity}     # MVNX: every segment frame world-aligned, the model's zero
   - {frame: tpose}        # MVNX T-pose; BVH rest poses that are T-poses
   - {frame: npose, joints: {jRightShoulder_rotx: 1.5708, jLeftShoulder_rotx: -1.5708}}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest}
 joint_velocity_limit: 12.566

@@ -24,3 +24,5 @@ calibration:
                             LElbowYaw: -1.5708, RElbowYaw: 1.5708}}
   - {frame: tpose, joints: {LShoulderRoll: 1.5708, RShoulderRoll: -1.5708}}
   - {frame: identity, joints: {LShoulderRoll: 1.5708, RShoulderRoll: -1.5708}}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest, joints: {LShoulderRoll: 1.5708, RShoulderRoll: -1.5708}}

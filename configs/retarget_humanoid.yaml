@@ -22,6 +22,8 @@ calibration:
   - {frame: npose}
   - {frame: tpose, joints: {r_shoulder_roll: 1.5708, l_shoulder_roll: 1.5708}}
   - {frame: identity, joints: {r_shoulder_roll: 1.5708, l_shoulder_roll: 1.5708}}
+  # any other BVH rest pose (an A-pose, say): the posture solved from the T-pose's joints
+  - {frame: rest, joints: {r_shoulder_roll: 1.5708, l_shoulder_roll: 1.5708}}
 # Balance and contacts (retarget run --contacts --balance): the soles, 16 × 8 cm.
 feet:
   left: {frame: l_sole, size: [0.16, 0.08]}

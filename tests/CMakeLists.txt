@@ -28,6 +28,7 @@ add_executable(retarget_tests
   test_recovery.cpp
   test_limb_order.cpp
   test_mjcf.cpp
+  test_skeletons.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY} ${MUJOCO_LIBRARY})

@@ -44,11 +44,22 @@ struct RunOptions {
   OfflineOptions offline;
 };
 
-Motion loadMotion(const std::string& path) {
+/// The motion, its segments named by the mapping's skeleton profile when it has one (which
+/// names the file's own joints: the BVH reader's renaming is then off).
+Motion loadMotion(const std::string& path, const MappingFile& file) {
   const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext == ".mvnx" || ext == ".MVNX") return readMvnx(path);
-  if (ext == ".bvh" || ext == ".BVH") return readBvh(path);
-  throw Error(path + ": unknown motion format (expected .mvnx or .bvh)");
+  Motion motion;
+  if (ext == ".mvnx" || ext == ".MVNX") {
+    motion = readMvnx(path);
+  } else if (ext == ".bvh" || ext == ".BVH") {
+    BvhOptions options;
+    options.canonicalNames = file.skeleton.empty();
+    motion = readBvh(path, options);
+  } else {
+    throw Error(path + ": unknown motion format (expected .mvnx or .bvh)");
+  }
+  applySkeletonProfile(motion, file);
+  return motion;
 }
 
 /// Runs the retargeter over the motion, writing CSV rows to `csv` and keeping every frame's
@@ -216,7 +227,7 @@ int run(const RunOptions& options) {
   if (std::isfinite(o.offline.maxJump) && !(o.offline.smooth > 0))
     throw Error("--max-jump is the smoothing filter's spike rejection: give --smooth too");
   const Model model = loadRobot(o.robot, file.floatingBase ? Base::Floating : Base::Fixed);
-  const Motion motion = loadMotion(o.motion);
+  const Motion motion = loadMotion(o.motion, file);
   CalibrationPosture posture;
   const LinkMap map = resolveMapping(file, model, motion, &posture);
   if (o.errorMap != "log" && o.errorMap != "skewvee" && o.errorMap != "quaternion")

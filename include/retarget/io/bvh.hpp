@@ -6,10 +6,13 @@
 //
 // Skeleton profiles: the CMU conversions come in three conventions (MotionBuilder-, 3dsMax- and
 // DAZ-friendly) that name the same bone differently ("LeftShoulder" is the clavicle in one and
-// the upper arm in another). The reader detects them and renames the joints it knows to the
-// canonical Xsens segment names (Pelvis, T8, Head, LeftUpperArm, ...); other joints keep their
-// names. The rest pose (every rotation zero) is kept as the calibration frame "rest", and also
-// as "tpose" or "npose" when its arms are horizontal or hang down.
+// the upper arm in another); LAFAN1 (Ubisoft La Forge) and Mixamo (its joints prefixed
+// "mixamorig:") name the spine Spine, Spine1, Spine2. The reader detects them and renames the
+// joints it knows to the canonical Xsens segment names (Pelvis, T8, Head, LeftUpperArm, ...);
+// other joints keep their names, as do all of an unrecognised skeleton's (a mapping's
+// `skeleton:` profile then names them, io/mapping.hpp). The rest pose (every rotation zero) is kept
+// as the calibration frame "rest", and also as "tpose" or "npose" when its arms are horizontal or
+// hang down.
 //
 // Errors name the file and line: unbalanced braces, an unknown channel, a missing or
 // non-numeric value, a frame row of the wrong length, a frame count that does not match.
@@ -169,18 +172,39 @@ inline void parseBvhJoint(BvhTokens& t, std::vector<BvhJoint>& joints, int paren
   }
 }
 
-/// Canonical names of the three CMU conventions (the MotionBuilder-, 3dsMax- and DAZ-friendly
-/// exports of the CMU database, which name the same bones differently).
+/// Canonical names of the skeleton conventions the reader knows: the three CMU exports
+/// (MotionBuilder-, 3dsMax- and DAZ-friendly, which name the same bones differently), LAFAN1
+/// and Mixamo. A namespace prefix shared by every joint ("mixamorig:Hips") is looked through.
 inline std::map<std::string, std::string> bvhProfile(const std::vector<BvhJoint>& joints,
                                                      std::string& convention) {
+  std::string prefix = joints.empty() ? "" : joints[0].name;
+  prefix = prefix.substr(0, prefix.rfind(':') == std::string::npos ? 0 : prefix.rfind(':') + 1);
+  for (const BvhJoint& j : joints)
+    if (j.name.compare(0, prefix.size(), prefix) != 0) prefix.clear();
   auto has = [&](const char* name) {
     for (const BvhJoint& j : joints)
-      if (j.name == name) return true;
+      if (j.name == prefix + name) return true;
     return false;
   };
   std::map<std::string, std::string> m;
   const char* sides[2][2] = {{"Left", "l"}, {"Right", "r"}};
-  if (has("LeftUpLeg") && has("LeftArm")) {
+  if (has("LeftUpLeg") && has("LeftArm") && has("Spine2") && !has("LowerBack")) {
+    const bool mixamo = prefix.rfind("mixamorig", 0) == 0;
+    convention = mixamo ? "Mixamo" : has("LeftToe") ? "LAFAN1" : "Mixamo-style";
+    m = {{"Hips", "Pelvis"}, {"Spine", "L3"},  {"Spine1", "T12"},
+         {"Spine2", "T8"},   {"Neck", "Neck"}, {"Head", "Head"}};
+    for (auto& s : sides) {
+      const std::string S = s[0];
+      m[S + "Shoulder"] = S + "Shoulder";
+      m[S + "Arm"] = S + "UpperArm";
+      m[S + "ForeArm"] = S + "ForeArm";
+      m[S + "Hand"] = S + "Hand";
+      m[S + "UpLeg"] = S + "UpperLeg";
+      m[S + "Leg"] = S + "LowerLeg";
+      m[S + "Foot"] = S + "Foot";
+      m[S + (has((S + "Toe").c_str()) ? "Toe" : "ToeBase")] = S + "Toe";
+    }
+  } else if (has("LeftUpLeg") && has("LeftArm")) {
     convention = "CMU MotionBuilder-friendly";
     m = {{"Hips", "Pelvis"}, {"LowerBack", "L5"}, {"Spine", "L3"},
          {"Spine1", "T8"},   {"Neck", "Neck"},    {"Head", "Head"}};
@@ -225,8 +249,12 @@ inline std::map<std::string, std::string> bvhProfile(const std::vector<BvhJoint>
     }
   } else {
     convention = "unrecognised skeleton";
+    return m;
   }
-  return m;
+  if (prefix.empty()) return m;
+  std::map<std::string, std::string> prefixed;
+  for (const auto& [name, segment] : m) prefixed[prefix + name] = segment;
+  return prefixed;
 }
 
 }  // namespace detail
@@ -280,6 +308,7 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
   std::string convention;
   const auto profile = detail::bvhProfile(joints, convention);
   motion.format = "BVH (" + convention + ")";
+  motion.canonicalSkeleton = !profile.empty() && options.canonicalNames;
   motion.frameRate = 1.0 / dt;
   for (const detail::BvhJoint& j : joints) {
     const auto it = profile.find(j.name);
@@ -334,15 +363,7 @@ inline Motion readBvhString(const std::string& text, const std::string& file = "
   }
   for (Vector3& p : rest.positions) p *= scale;
   motion.calibrationFrames.emplace_back("rest", rest);
-  // Name the rest pose after its arms too, so that mapping files written for MVNX's npose and
-  // tpose calibrate BVH input as well: the CMU MotionBuilder and DAZ rest poses are T-poses,
-  // the 3dsMax one an N-pose.
-  const int upper = motion.findSegment("LeftUpperArm"), fore = motion.findSegment("LeftForeArm");
-  if (upper >= 0 && fore >= 0) {
-    const Vector3 arm = (rest.positions[fore] - rest.positions[upper]).normalized();
-    if (arm.z() < -0.9) motion.calibrationFrames.emplace_back("npose", rest);
-    if (std::abs(arm.y()) > 0.9) motion.calibrationFrames.emplace_back("tpose", rest);
-  }
+  nameRestPoseByArms(motion);
   motion.frames.assign(static_cast<std::size_t>(frames), HumanFrame(n));
   for (int k = 0; k < frames; ++k) {
     HumanFrame& f = motion.frames[k];

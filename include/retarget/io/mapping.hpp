@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "retarget/core/error.hpp"
+#include "retarget/core/nearest_names.hpp"
 #include "retarget/io/mapping_file.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
@@ -18,6 +19,59 @@
 #include "retarget/retargeting/link_map.hpp"
 
 namespace retarget {
+
+/// Renames a motion's segments by the mapping's `skeleton:` profile (the file's joint name →
+/// the segment name the links use); a motion read with the reader's canonical names off
+/// (BvhOptions::canonicalNames) takes it best, since the profile names the file's joints. A
+/// joint the motion lacks, or two segments left with one name, is an error naming the mapping
+/// file and line. The rest pose is then named after its arms (nameRestPoseByArms). Without a
+/// profile the motion is left as it is.
+inline void applySkeletonProfile(Motion& motion, const MappingFile& file) {
+  if (file.skeleton.empty()) return;
+  std::vector<std::string> names = motion.segments;
+  for (const MappingFile::SkeletonName& n : file.skeleton) {
+    const int i = motion.findSegment(n.joint);
+    if (i < 0)
+      throw Error(file.source + ":" + std::to_string(n.line) + ": skeleton: joint '" + n.joint +
+                  "' is not in " + motion.source +
+                  " (nearest: " + nearestNames(n.joint, motion.segments) + ")");
+    names[std::size_t(i)] = n.segment;
+  }
+  for (std::size_t i = 0; i < names.size(); ++i)
+    for (std::size_t j = i + 1; j < names.size(); ++j)
+      if (names[i] == names[j])
+        throw Error(file.source + ": skeleton: " + motion.source + " would have two segments '" +
+                    names[i] + "' (its joints '" + motion.segments[i] + "' and '" +
+                    motion.segments[j] + "'); rename the other one too");
+  motion.segments = names;
+  motion.canonicalSkeleton = true;
+  nameRestPoseByArms(motion);
+  motion.format += ", named by the skeleton profile of " + file.source;
+}
+
+namespace detail {
+
+/// The error for a link's human segment that the motion lacks: with the nearest names, or, for
+/// a skeleton the reader did not recognise, what it is and how to name it.
+inline std::string missingSegment(const std::string& at, const std::string& segment,
+                                  const Motion& motion) {
+  if (motion.canonicalSkeleton)
+    return at + "human segment '" + segment + "' is not in " + motion.source +
+           " (nearest: " + nearestNames(segment, motion.segments) +
+           "; mark the link 'optional: true' if it may be absent)";
+  std::string joints;
+  for (std::size_t i = 0; i < motion.segments.size() && i < 60; ++i)
+    joints += (i ? ", " : "") + motion.segments[i];
+  if (motion.segments.size() > 60) joints += ", ...";
+  const std::string root = motion.segments.empty() ? "Hips" : motion.segments[0];
+  return at + "human segment '" + segment + "' is not in " + motion.source + ": its " +
+         motion.format + " was not recognised (the reader knows the CMU MotionBuilder-, " +
+         "3dsMax- and DAZ-friendly exports, LAFAN1 and Mixamo), so its joints keep their names: " +
+         joints + ". Name them in the mapping with a skeleton profile, e.g. skeleton: {" + root +
+         ": Pelvis, ...: T8, ...: LeftUpperArm}";
+}
+
+}  // namespace detail
 
 /// The link map for one robot and one motion: segment names resolved against the motion, robot
 /// links checked against the model, and the rotations the file leaves out found by calibration
@@ -75,9 +129,13 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
   if (pose)
     for (const auto& [joint, value] : pose->joints) {
       const int v = robot.findVariable(joint);
-      if (v < 0)
+      if (v < 0) {
+        std::vector<std::string> names;
+        for (const Variable& var : robot.variables()) names.push_back(var.name);
         throw Error(src + ":" + std::to_string(pose->line) + ": calibration: robot '" +
-                    robot.name() + "' has no joint '" + joint + "'");
+                    robot.name() + "' has no joint '" + joint +
+                    "' (nearest: " + nearestNames(joint, names) + ")");
+      }
       s[v] = value;
     }
   Data data(robot);
@@ -111,11 +169,13 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     const std::string at = src + ":" + std::to_string(l.line) + ": ";
     const int segment = motion.findSegment(l.human);
     if (segment < 0 && l.optional) continue;
-    if (segment < 0)
-      throw Error(at + "human segment '" + l.human + "' is not in " + motion.source +
-                  " (mark the link 'optional: true' if it may be absent)");
-    if (robot.findFrame(l.robot) < 0)
-      throw Error(at + "robot '" + robot.name() + "' has no link '" + l.robot + "'");
+    if (segment < 0) throw Error(detail::missingSegment(at, l.human, motion));
+    if (robot.findFrame(l.robot) < 0) {
+      std::vector<std::string> names;
+      for (const Frame& f : robot.frames()) names.push_back(f.name);
+      throw Error(at + "robot '" + robot.name() + "' has no link '" + l.robot +
+                  "' (nearest: " + nearestNames(l.robot, names) + ")");
+    }
     if (!l.rotation) {
       calibratedLinks.push_back(map.links.size());
       calibrated.links.push_back({l.robot, segment});

@@ -38,6 +38,11 @@
 //   robot_forward: [-1, 0, 0]      # the base link's forward axis (default +x, as REP 103 has it;
 //                                  # iCub's root_link faces −x); calibration turns the person to
 //                                  # face the same way
+//   skeleton: {Hips: Pelvis, Chest: T8, L_UpArm: LeftUpperArm}
+//                                  # a skeleton profile: the motion file's joint names → the
+//                                  # segment names the links use, for a BVH skeleton the reader
+//                                  # does not recognise (io/bvh.hpp); its other joints keep
+//                                  # their names (applySkeletonProfile, io/mapping.hpp)
 //
 // Unknown keys, duplicate entries and bad values are errors naming the file, the line and the
 // key; unknown robot links and human segments are reported when the map is resolved against a
@@ -111,6 +116,12 @@ struct MappingFile {
     double smooth = 0;  // s; 0: off
   };
   OfflineDefaults offline;
+  /// `skeleton: {file joint: segment, ...}`, in file order; empty: the reader's own names.
+  struct SkeletonName {
+    std::string joint, segment;
+    int line = 0;
+  };
+  std::vector<SkeletonName> skeleton;
 };
 
 namespace detail {
@@ -206,7 +217,7 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
   y.onlyKeys(root,
              {"floating_base", "base", "links", "calibration", "joints", "joint_velocity_limit",
               "regularization", "robot_forward", "remove_turning", "feet", "offline",
-              "calibration_posture"},
+              "calibration_posture", "skeleton"},
              "mapping");
   MappingFile m;
   m.source = file;
@@ -310,6 +321,20 @@ inline MappingFile mappingFromYaml(const YAML::Node& root, const std::string& fi
       if (o.lower && o.upper && !(*o.lower <= *o.upper))
         y.fail(kv.second, "joint '" + kv.first.as<std::string>() + "': lower > upper");
       m.joints[kv.first.as<std::string>()] = o;
+    }
+  }
+  if (const YAML::Node k = root["skeleton"]) {
+    if (!k.IsMap() || k.size() == 0)
+      y.fail(k, "'skeleton' must map the motion file's joint names to segment names");
+    std::set<std::string> joints, segments;
+    for (const auto& kv : k) {
+      MappingFile::SkeletonName n{kv.first.as<std::string>(), y.text(kv.second, "skeleton"),
+                                  y.line(kv.second)};
+      if (!joints.insert(n.joint).second)
+        y.fail(kv.first, "skeleton: joint '" + n.joint + "' is given twice");
+      if (!segments.insert(n.segment).second)
+        y.fail(kv.second, "skeleton: segment '" + n.segment + "' is given to two joints");
+      m.skeleton.push_back(n);
     }
   }
   if (const YAML::Node c = root["calibration_posture"]) {

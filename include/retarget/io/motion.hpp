@@ -16,8 +16,11 @@
 namespace retarget {
 
 struct Motion {
-  std::string source;                 // the file it was read from (for messages)
-  std::string format;                 // e.g. "MVNX 4", "BVH (CMU MotionBuilder-friendly)"
+  std::string source;  // the file it was read from (for messages)
+  std::string format;  // e.g. "MVNX 4", "BVH (CMU MotionBuilder-friendly)"
+  /// Whether the reader knew the skeleton's convention and gave its segments the canonical
+  /// names (false: a BVH skeleton it did not recognise, whose joints keep the file's names).
+  bool canonicalSkeleton = true;
   double frameRate = 0.0;             // Hz
   std::vector<std::string> segments;  // HumanFrame segment i is segments[i]
   /// The segment each one hangs from (−1: a root), when the file says (BVH's hierarchy); empty
@@ -48,5 +51,21 @@ struct Motion {
     return nullptr;
   }
 };
+
+/// Names the "rest" calibration frame after its arms too, "npose" when the left upper arm hangs
+/// down and "tpose" when it is horizontal, so that mapping files written for MVNX's npose and
+/// tpose calibrate BVH input as well (the CMU MotionBuilder and DAZ rest poses are T-poses, the
+/// 3dsMax one an N-pose). Needs the canonical segment names; a name already there is kept.
+inline void nameRestPoseByArms(Motion& motion) {
+  const HumanFrame* rest = motion.findCalibrationFrame("rest");
+  const int upper = motion.findSegment("LeftUpperArm"), fore = motion.findSegment("LeftForeArm");
+  if (!rest || upper < 0 || fore < 0 || rest->positions.size() != motion.segments.size()) return;
+  const HumanFrame pose = *rest;  // the vector below may grow
+  const Vector3 arm = (pose.positions[fore] - pose.positions[upper]).normalized();
+  if (arm.z() < -0.9 && !motion.findCalibrationFrame("npose"))
+    motion.calibrationFrames.emplace_back("npose", pose);
+  if (std::abs(arm.y()) > 0.9 && !motion.findCalibrationFrame("tpose"))
+    motion.calibrationFrames.emplace_back("tpose", pose);
+}
 
 }  // namespace retarget
