@@ -8,6 +8,7 @@
 //    trajectory on every shipped and shared robot (the whole file path, end to end).
 
 #include <catch2/catch.hpp>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -593,4 +594,57 @@ TEST_CASE("Every recording onto iCub, NAO, Atlas, Baxter: no NaN, limits hold, e
     }
     std::printf("  (mean link error, degrees)\n");
   }
+}
+
+TEST_CASE("Mapping checks: the silent mistakes are caught, naming the file and line", "[mapping]") {
+  // Each check on the shipped humanoid and its mapping with one mistake made: two links on one
+  // rigid body and Pelvis and T8 swapped are errors; robot_forward reversed and a calibration
+  // joint in degrees are warnings. The unedited mapping raises none.
+  std::ifstream in((test::sourceDir() / "configs/retarget_humanoid.yaml").string());
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const Model model =
+      loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
+  ProceduralHumanMotion person;
+  const Motion motion = person.record(0.0, 100.0);
+  const auto edited = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    REQUIRE(t.find(from) != std::string::npos);
+    t.replace(t.find(from), from.size(), to);
+    return parseMapping(t, "humanoid.yaml");
+  };
+  std::vector<std::string> warnings;
+  resolveMapping(parseMapping(text, "humanoid.yaml"), model, motion, nullptr, &warnings);
+  CHECK(warnings.empty());
+
+  CHECK_THROWS_WITH(
+      resolveMapping(edited("  - {human: LeftFoot, robot: l_foot}",
+                            "  - {human: LeftFoot, robot: l_foot}\n"
+                            "  - {human: LeftToe, robot: l_sole}"),
+                     model, motion),
+      "humanoid.yaml:21: robot link 'l_sole' (LeftToe) and 'l_foot' (LeftFoot, line 20) are one "
+      "rigid body of robot 'retarget_humanoid' (body 'l_foot', fixed joints between them): it "
+      "can follow one segment only; map one of them, or a link a joint moves");
+  CHECK_THROWS_WITH(
+      resolveMapping(edited("base: {human: Pelvis, robot: root_link}\nlinks:\n  - {human: T8,",
+                            "base: {human: T8, robot: root_link}\nlinks:\n  - {human: Pelvis,"),
+                     model, motion),
+      "humanoid.yaml:5: the legs hang from 'root_link', mapped to T8, not from 'chest', mapped "
+      "to Pelvis (line 7): are Pelvis and T8 swapped?");
+
+  warnings.clear();
+  resolveMapping(edited("floating_base: true", "floating_base: true\nrobot_forward: [-1, 0, 0]"),
+                 model, motion, nullptr, &warnings);
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0] ==
+        "humanoid.yaml: robot_forward [-1.00, 0.00, 0.00] contradicts the knees, which bend as if "
+        "the robot faced [1.00, 0.00, 0.00] (180 deg away): set robot_forward to the base link's "
+        "forward axis");
+  warnings.clear();
+  resolveMapping(edited("{frame: tpose, joints: {r_shoulder_roll: 1.5708,",
+                        "{frame: tpose, joints: {r_shoulder_roll: 90,"),
+                 model, motion, nullptr, &warnings);
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0] ==
+        "humanoid.yaml:23: calibration: joint 'r_shoulder_roll' = 90 is outside its limits "
+        "[-0.2, 2.8]");
 }

@@ -229,7 +229,9 @@ int run(const RunOptions& options) {
   const Model model = loadRobot(o.robot, file.floatingBase ? Base::Floating : Base::Fixed);
   const Motion motion = loadMotion(o.motion, file);
   CalibrationPosture posture;
-  const LinkMap map = resolveMapping(file, model, motion, &posture);
+  std::vector<std::string> warnings;
+  const LinkMap map = resolveMapping(file, model, motion, &posture, &warnings);
+  for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (o.errorMap != "log" && o.errorMap != "skewvee" && o.errorMap != "quaternion")
     throw Error("--error-map: expected skewvee, log or quaternion, got '" + o.errorMap + "'");
   RetargetingSummary summary;

@@ -11,6 +11,7 @@
 
 #include "retarget/core/error.hpp"
 #include "retarget/core/nearest_names.hpp"
+#include "retarget/io/mapping_checks.hpp"
 #include "retarget/io/mapping_file.hpp"
 #include "retarget/io/motion.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
@@ -79,9 +80,13 @@ inline std::string missingSegment(const std::string& at, const std::string& segm
 /// averaged over the calibration window, the robot with its base at the identity in the posture
 /// solved from the person's calibration frame (its limb directions), the file's calibration
 /// joint values the initial guess (`calibration_posture: listed`: those values as they are).
-/// `posture`, when given, receives the solve's result. Errors name the mapping file and line.
+/// `posture`, when given, receives the solve's result. Errors name the mapping file and line, as
+/// do the mapping checks (io/mapping_checks.hpp): two mapped links on one rigid body and legs
+/// that hang from another link than Pelvis's are errors; a `robot_forward` the knees contradict
+/// and calibration joints outside the limits are `warnings`, when given.
 inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const Motion& motion,
-                              CalibrationPosture* posture = nullptr) {
+                              CalibrationPosture* posture = nullptr,
+                              std::vector<std::string>* warnings = nullptr) {
   const std::string& src = file.source;
   if (file.floatingBase != robot.floatingBase())
     throw Error(src + ": floating_base is " + (file.floatingBase ? "true" : "false") +
@@ -164,6 +169,7 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
   calibrated.segments = map.segments;
   calibrated.robotWorld_R_humanWorld = Y;
   std::vector<std::size_t> calibratedLinks;
+  std::vector<detail::MappingEntry> resolved;
   for (std::size_t i = 0; i < file.links.size(); ++i) {
     const MappingFile::Link& l = file.links[i];
     const std::string at = src + ":" + std::to_string(l.line) + ": ";
@@ -176,6 +182,7 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
       throw Error(at + "robot '" + robot.name() + "' has no link '" + l.robot +
                   "' (nearest: " + nearestNames(l.robot, names) + ")");
     }
+    resolved.push_back({&l, robot.findFrame(l.robot)});
     if (!l.rotation) {
       calibratedLinks.push_back(map.links.size());
       calibrated.links.push_back({l.robot, segment});
@@ -183,6 +190,8 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     map.links.push_back(
         {l.robot, segment, l.rotation.value_or(Matrix3::Identity()), l.weight, l.gain});
   }
+  detail::checkOneLinkPerBody(file, robot, resolved);
+  detail::checkLegsHangFromPelvis(file, robot, resolved);
   if (!calibratedLinks.empty()) {
     // The robot's posture solved from the person's frame, the listed joints the initial guess.
     CalibrationPosture solved;
@@ -199,6 +208,10 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
     calibrateLinkMap(calibrated, robot, Pose{}, s, window);
     for (std::size_t j = 0; j < calibratedLinks.size(); ++j)
       map.links[calibratedLinks[j]].H_R_R = calibrated.links[j].H_R_R;
+  }
+  if (warnings) {
+    detail::checkForward(file, robot, resolved, s, *warnings);
+    detail::checkCalibrationJoints(file, robot, *warnings);
   }
   map.headingLink = file.baseLink;
   return map;
