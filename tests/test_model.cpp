@@ -7,6 +7,8 @@
 #include <string>
 
 #include "retarget/model/build_model.hpp"
+#include "retarget/model/limbs.hpp"
+#include "retarget/model/load_robot.hpp"
 #include "retarget/model/urdf.hpp"
 #include "support.hpp"
 
@@ -260,5 +262,82 @@ TEST_CASE("bodiesByDepth: every moving body once, each after its parent", "[mode
     for (int b = 1; b < model.bodyCount(); ++b)
       CHECK(position[static_cast<std::size_t>(model.body(b).parent)] <
             position[static_cast<std::size_t>(b)]);
+  }
+}
+
+TEST_CASE("findLimbs: each joint's limb and the forward axis, from the tree alone", "[model]") {
+  // Guards the classification `retarget info` prints and mappings are written from: known
+  // joints of robots of every layout (the shipped humanoid; iCub, whose base faces −x so that
+  // its left is −y; Atlas, NAO; an MJCF humanoid; Baxter's fixed arms, which have no knees).
+  struct Expect {
+    std::string robot;
+    std::filesystem::path path;
+    Base base;
+    Vector3 forward;
+    std::vector<std::pair<std::string, Limb>> joints;
+  };
+  const auto r = test::sharedData() / "robots";
+  std::vector<Expect> robots = {{"humanoid",
+                                 test::sourceDir() / "models/retarget_humanoid.urdf",
+                                 Base::Floating,
+                                 Vector3::UnitX(),
+                                 {{"l_knee", Limb::LeftLeg},
+                                  {"r_hip_yaw", Limb::RightLeg},
+                                  {"l_elbow", Limb::LeftArm},
+                                  {"r_shoulder_pitch", Limb::RightArm},
+                                  {"neck_pitch", Limb::Head},
+                                  {"torso_yaw", Limb::Trunk}}}};
+  if (test::haveSharedData()) {
+    robots.push_back({"icub",
+                      r / "icub/iCubGazeboV2_5.urdf",
+                      Base::Floating,
+                      -Vector3::UnitX(),
+                      {{"l_knee", Limb::LeftLeg},
+                       {"r_ankle_roll", Limb::RightLeg},
+                       {"l_wrist_yaw", Limb::LeftArm},
+                       {"r_elbow", Limb::RightArm},
+                       {"neck_yaw", Limb::Head},
+                       {"torso_pitch", Limb::Trunk}}});
+    robots.push_back({"atlas",
+                      r / "atlas/atlas_convex_hull.urdf",
+                      Base::Floating,
+                      Vector3::UnitX(),
+                      {{"l_leg_kny", Limb::LeftLeg},
+                       {"r_arm_ely", Limb::RightArm},
+                       {"neck_ay", Limb::Head},
+                       {"back_bkz", Limb::Trunk}}});
+    robots.push_back({"nao",
+                      r / "nao/nao_V50.urdf",
+                      Base::Floating,
+                      Vector3::UnitX(),
+                      {{"LKneePitch", Limb::LeftLeg},
+                       {"RElbowRoll", Limb::RightArm},
+                       {"HeadPitch", Limb::Head}}});
+    robots.push_back({"apollo",
+                      r / "mjcf/apptronik_apollo/apptronik_apollo.xml",
+                      Base::Floating,
+                      Vector3::UnitX(),
+                      {{"l_knee_fe", Limb::LeftLeg},
+                       {"r_wrist_pitch", Limb::RightArm},
+                       {"neck_pitch", Limb::Head},
+                       {"torso_roll", Limb::Trunk}}});
+    robots.push_back({"baxter",
+                      r / "baxter/baxter.urdf",
+                      Base::Fixed,
+                      Vector3::UnitX(),
+                      {{"left_e1", Limb::LeftArm}, {"right_w2", Limb::RightArm}}});
+  }
+  for (const Expect& e : robots) {
+    CAPTURE(e.robot);
+    const Model model = loadRobot(e.path.string(), e.base);
+    const Limbs limbs = findLimbs(model);
+    CHECK(limbs.forwardFromKnees == (e.robot != "baxter"));
+    CHECK((limbs.forward - e.forward).norm() < 0.1);
+    for (const auto& [joint, limb] : e.joints) {
+      CAPTURE(joint);
+      CHECK(std::string(toString(
+                limbs.ofBody[std::size_t(model.variable(model.variableIndex(joint)).body)])) ==
+            toString(limb));
+    }
   }
 }

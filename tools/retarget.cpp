@@ -13,6 +13,7 @@
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/mvnx.hpp>
 #include <retarget/io/mvnx_writer.hpp>
+#include <retarget/model/limbs.hpp>
 #include <retarget/model/load_robot.hpp>
 #include <retarget/offline/retarget_motion.hpp>
 #include <retarget/retarget.hpp>
@@ -362,16 +363,17 @@ int info(const std::string& urdf, bool fixed) {
   Data data(model);
   forwardKinematics(model, data, Pose::identity(), Eigen::VectorXd::Zero(model.variableCount()));
   updateFramePlacements(model, data);
+  const Limbs limbs = findLimbs(model);
   std::printf(
       "joints (independent coordinates; mimic joints follow them; axis in the base frame "
-      "at zero):\n");
-  std::printf("  %-28s %-10s %9s %9s %9s %9s  %s\n", "name", "type", "lower", "upper", "velocity",
-              "effort", "axis");
+      "at zero; the limb, from the tree and where its ends sit at zero):\n");
+  std::printf("  %-28s %-10s %9s %9s %9s %9s  %-20s %s\n", "name", "type", "lower", "upper",
+              "velocity", "effort", "axis", "limb");
   for (const Variable& v : model.variables()) {
     const Vector3& a = data.axis[v.body];
-    std::printf("  %-28s %-10s %9.4f %9.4f %9.4f %9.4f  %+.3f %+.3f %+.3f\n", v.name.c_str(),
+    std::printf("  %-28s %-10s %9.4f %9.4f %9.4f %9.4f  %+.3f %+.3f %+.3f  %s\n", v.name.c_str(),
                 toString(v.type), v.limits.lower, v.limits.upper, v.limits.velocity,
-                v.limits.effort, a.x(), a.y(), a.z());
+                v.limits.effort, a.x(), a.y(), a.z(), toString(limbs.ofBody[std::size_t(v.body)]));
   }
   std::printf("links (mass kg; moved by joint; position in the base frame at zero, m):\n");
   for (int i = 0; i < model.frameCount(); ++i) {
@@ -379,6 +381,42 @@ int info(const std::string& urdf, bool fixed) {
     const Vector3& p = data.oMf[i].p;
     std::printf("  %-32s %8.3f  %-28s %+.3f %+.3f %+.3f\n", f.name.c_str(), f.inertial.mass,
                 f.body == 0 ? "(base)" : model.body(f.body).joint.c_str(), p.x(), p.y(), p.z());
+  }
+  // Rigid bodies: links merged through fixed joints. Two mapped links on one are an error.
+  std::printf("rigid bodies of several links (a mapping maps one link per body):\n");
+  for (int b = 0; b < model.bodyCount(); ++b) {
+    std::string names;
+    int count = 0;
+    for (const Frame& f : model.frames())
+      if (f.body == b && count++ < 8) names += (count > 1 ? ", " : "") + f.name;
+    if (count > 8) names += ", and " + std::to_string(count - 8) + " more";
+    if (count > 1) std::printf("  %s: %s\n", model.body(b).name.c_str(), names.c_str());
+  }
+  // Sole candidates: the frames of each leg's lowest body, lowest first, with their tilt at zero.
+  std::printf(
+      "sole candidates (frames on each leg's lowest body, lowest first; tilt of their z "
+      "from vertical at zero):\n");
+  for (const Limb leg : {Limb::LeftLeg, Limb::RightLeg}) {
+    int end = -1;
+    for (int b = 1; b < model.bodyCount(); ++b)
+      if (limbs.ofBody[std::size_t(b)] == leg &&
+          (end < 0 || data.oMb[std::size_t(b)].p.z() <= data.oMb[std::size_t(end)].p.z()))
+        end = b;
+    if (end < 0) continue;
+    std::vector<int> frames;
+    for (int f = 0; f < model.frameCount(); ++f)
+      if (model.frame(f).body == end) frames.push_back(f);
+    std::sort(frames.begin(), frames.end(), [&](int a, int b) {
+      return data.oMf[std::size_t(a)].p.z() < data.oMf[std::size_t(b)].p.z();
+    });
+    for (std::size_t k = 0; k < frames.size() && k < 6; ++k) {
+      const int f = frames[k];
+      const Pose& o = data.oMf[std::size_t(f)];
+      const double tilt = std::acos(std::clamp(o.R(2, 2), -1.0, 1.0)) * 180.0 / kPi;
+      std::printf("  %-9s %-32s z %+.3f m, tilt %5.1f deg\n", toString(leg),
+                  model.frame(f).name.c_str(), o.p.z(), tilt);
+    }
+    if (frames.size() > 6) std::printf("  %-9s and %zu more\n", toString(leg), frames.size() - 6);
   }
   return 0;
 }
