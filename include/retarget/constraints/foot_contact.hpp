@@ -179,7 +179,7 @@ class FootContact {
   /// The last step held or dropped these rows (constraint.hpp): what the soles did is not what
   /// the rows asked, so no drift is told from it.
   void rowsRelaxed() noexcept {
-    for (Foot& foot : feet_) foot.predicted = false;
+    for (Foot& foot : feet_) foot.predicted.valid = false;
   }
 
   /// Where stance foot `foot` is held (world; z = 0).
@@ -220,7 +220,7 @@ class FootContact {
           foot.phase = Phase::Swing;
       }
       if (foot.phase == Phase::Swing) {
-        foot.predicted = false;
+        foot.predicted.valid = false;
         swingRows(foot, sole, c.dt, p, row);
       } else
         heldRows(foot, sole, K, c.dt, down > (foot.phase == Phase::Down), held > 1, p, equality,
@@ -244,16 +244,20 @@ class FootContact {
     bool grounded = false;  // down, level and on the ground at the last step's start
     double lifting = 0.0;   // s since the lift-off
     Pose anchor;
-    // Held: where the last step's rows put the sole's held point (and orientation), to tell
-    // the linearisation's drift
-    bool predicted = false, predictedRelaxed = false;
     // Six joints or more between the base and the sole: the leg moves the sole in 6-D by
     // itself. With fewer, the rows' rank leans on the base and the other foot, and a drift
     // compensation outside their span made the rows infeasible (a 5-joint leg held flat).
     bool compensated = true;
-    Vector3 predictedPivot = Vector3::Zero(), predictedAt = Vector3::Zero();
-    Matrix3 predictedR = Matrix3::Identity();
-    double predictedDt = 0.0;
+    // Held: where the last step's rows put the sole's held point and orientation, to tell the
+    // linearisation's drift on the next step.
+    struct Prediction {
+      bool valid = false;
+      bool relaxed = false;             // the free-axis turn was left out
+      Vector3 pivot = Vector3::Zero();  // the held point, in the sole frame
+      Vector3 at = Vector3::Zero();     // where the rows put it (world)
+      Matrix3 R = Matrix3::Identity();  // and the sole's orientation
+      double dt = 0.0;
+    } predicted;
   };
 
   /// Landing, down or lifting: the sole's 6-D velocity held to its target's correction (5-D
@@ -302,16 +306,15 @@ class FootContact {
     if (foot.phase == Phase::Lifting) target.z() += kClearance;
     // The drift the linearisation left on the last step, expected again on this one (the
     // body moves on much as it did): compensated, so that the sole stays where it is held
-    // instead of jittering by it (Atlas kicking on 05_14_daz at 480 steps/s: ±0.5 mm, its
-    // corners' path 12.1 mm over one stance; 6.0 mm compensated).
+    // instead of jittering by it (measured in docs/balance.md).
     Vector3 drift = Vector3::Zero(), turnDrift = Vector3::Zero();
-    if (foot.compensated && foot.predicted && foot.predictedPivot == pivot &&
-        foot.predictedDt > 0.0) {
-      const double scale = (dt / foot.predictedDt) * (dt / foot.predictedDt);  // drift ∝ dt²
-      drift = scale * (pivotAt - foot.predictedAt);
-      turnDrift = scale * log(sole.R * foot.predictedR.transpose());
+    const Foot::Prediction& last = foot.predicted;
+    if (foot.compensated && last.valid && last.pivot == pivot && last.dt > 0.0) {
+      const double scale = (dt / last.dt) * (dt / last.dt);  // drift ∝ dt²
+      drift = scale * (pivotAt - last.at);
+      turnDrift = scale * log(sole.R * last.R.transpose());
       if (drift.norm() > kMaxDrift) drift.setZero();  // no linearisation's: a relaxed step, or
-      if (turnDrift.norm() > kMaxTurnDrift || relaxed || foot.predictedRelaxed)  // moved outside
+      if (turnDrift.norm() > kMaxTurnDrift || relaxed || last.relaxed)  // moved outside
         turnDrift.setZero();  // (a relaxed sole's turn is free: nothing predicted)
     }
     Eigen::Matrix<double, 6, 1> y;
@@ -341,12 +344,8 @@ class FootContact {
     }
     p.d.segment<6>(equality) = y;
     // Where the rows put the sole after the step (ω applied in the world: R ← exp(ω dt) R).
-    foot.predicted = true;
-    foot.predictedPivot = pivot;
-    foot.predictedDt = dt;
-    foot.predictedAt = pivotAt + dt * y.head<3>();
-    foot.predictedR = exp(dt * y.tail<3>()) * sole.R;
-    foot.predictedRelaxed = relaxed;
+    foot.predicted = {
+        true, relaxed, pivot, pivotAt + dt * y.head<3>(), exp(dt * y.tail<3>()) * sole.R, dt};
     if (pivot.isZero()) return;
     // On an edge: the opposite edge's corners stay above the ground after the step.
     int k = 0;
