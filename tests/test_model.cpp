@@ -7,7 +7,7 @@
 #include <string>
 
 #include "retarget/model/build_model.hpp"
-#include "retarget/model/limbs.hpp"
+#include "retarget/kinematics/limbs.hpp"
 #include "retarget/model/load_robot.hpp"
 #include "retarget/model/urdf.hpp"
 #include "support.hpp"

@@ -13,7 +13,7 @@
 #include <retarget/io/mapping.hpp>
 #include <retarget/io/mvnx.hpp>
 #include <retarget/io/mvnx_writer.hpp>
-#include <retarget/model/limbs.hpp>
+#include <retarget/kinematics/limbs.hpp>
 #include <retarget/model/load_robot.hpp>
 #include <retarget/offline/retarget_motion.hpp>
 #include <retarget/retarget.hpp>
