@@ -5,22 +5,14 @@
 #include <cstdint>
 #include <string>
 
-#include "retarget/kinematics/center_of_mass.hpp"
-#include "retarget/kinematics/forward_kinematics.hpp"
-#include "retarget/kinematics/jacobian.hpp"
+#include "model_checks.hpp"
 #include "retarget/model/urdf.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* bytes, std::size_t size) {
   const std::string xml(reinterpret_cast<const char*>(bytes), size);
   try {
-    const retarget::Model model =
-        retarget::loadUrdfString(xml, retarget::Base::Floating, "<fuzz urdf>");
-    retarget::Data data(model);
-    const Eigen::VectorXd s = Eigen::VectorXd::Zero(model.variableCount());
-    retarget::forwardKinematics(model, data, retarget::Pose{}, s);
-    Eigen::MatrixXd J(6, model.nv());
-    for (int f = 0; f < model.frameCount(); ++f) retarget::frameJacobian(model, data, f, J);
-    retarget::centerOfMass(model, data);
+    retarget::fuzz::exercise(
+        retarget::loadUrdfString(xml, retarget::Base::Floating, "<fuzz urdf>"));
   } catch (const retarget::Error&) {
     // The documented outcome for bad input.
   }

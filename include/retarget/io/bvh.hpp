@@ -188,37 +188,29 @@ inline std::map<std::string, std::string> bvhProfile(const std::vector<BvhJoint>
   };
   std::map<std::string, std::string> m;
   const char* sides[2][2] = {{"Left", "l"}, {"Right", "r"}};
+  // The limbs as MotionBuilder names them, which LAFAN1 and Mixamo share (LAFAN1's toe is
+  // "Toe", the others' "ToeBase").
+  const auto limbsAsMotionBuilder = [&](const std::string& S, bool toe) {
+    m[S + "Shoulder"] = S + "Shoulder";
+    m[S + "Arm"] = S + "UpperArm";
+    m[S + "ForeArm"] = S + "ForeArm";
+    m[S + "Hand"] = S + "Hand";
+    m[S + "UpLeg"] = S + "UpperLeg";
+    m[S + "Leg"] = S + "LowerLeg";
+    m[S + "Foot"] = S + "Foot";
+    m[S + (toe ? "Toe" : "ToeBase")] = S + "Toe";
+  };
   if (has("LeftUpLeg") && has("LeftArm") && has("Spine2") && !has("LowerBack")) {
     const bool mixamo = prefix.rfind("mixamorig", 0) == 0;
     convention = mixamo ? "Mixamo" : has("LeftToe") ? "LAFAN1" : "Mixamo-style";
     m = {{"Hips", "Pelvis"}, {"Spine", "L3"},  {"Spine1", "T12"},
          {"Spine2", "T8"},   {"Neck", "Neck"}, {"Head", "Head"}};
-    for (auto& s : sides) {
-      const std::string S = s[0];
-      m[S + "Shoulder"] = S + "Shoulder";
-      m[S + "Arm"] = S + "UpperArm";
-      m[S + "ForeArm"] = S + "ForeArm";
-      m[S + "Hand"] = S + "Hand";
-      m[S + "UpLeg"] = S + "UpperLeg";
-      m[S + "Leg"] = S + "LowerLeg";
-      m[S + "Foot"] = S + "Foot";
-      m[S + (has((S + "Toe").c_str()) ? "Toe" : "ToeBase")] = S + "Toe";
-    }
+    for (auto& s : sides) limbsAsMotionBuilder(s[0], has((std::string(s[0]) + "Toe").c_str()));
   } else if (has("LeftUpLeg") && has("LeftArm")) {
     convention = "CMU MotionBuilder-friendly";
     m = {{"Hips", "Pelvis"}, {"LowerBack", "L5"}, {"Spine", "L3"},
          {"Spine1", "T8"},   {"Neck", "Neck"},    {"Head", "Head"}};
-    for (auto& s : sides) {
-      const std::string S = s[0];
-      m[S + "Shoulder"] = S + "Shoulder";
-      m[S + "Arm"] = S + "UpperArm";
-      m[S + "ForeArm"] = S + "ForeArm";
-      m[S + "Hand"] = S + "Hand";
-      m[S + "UpLeg"] = S + "UpperLeg";
-      m[S + "Leg"] = S + "LowerLeg";
-      m[S + "Foot"] = S + "Foot";
-      m[S + "ToeBase"] = S + "Toe";
-    }
+    for (auto& s : sides) limbsAsMotionBuilder(s[0], false);
   } else if (has("LeftCollar") && has("LeftHip")) {
     convention = "CMU 3dsMax-friendly";
     m = {{"Hips", "Pelvis"}, {"lowerback", "L5"},   {"Chest", "L3"},

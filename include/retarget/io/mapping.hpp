@@ -210,7 +210,7 @@ inline LinkMap resolveMapping(const MappingFile& file, const Model& robot, const
       map.links[calibratedLinks[j]].H_R_R = calibrated.links[j].H_R_R;
   }
   if (warnings) {
-    detail::checkForward(file, robot, resolved, s, *warnings);
+    detail::checkForward(file, robot, *warnings);
     detail::checkCalibrationJoints(file, robot, *warnings);
   }
   map.headingLink = file.baseLink;

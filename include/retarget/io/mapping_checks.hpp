@@ -14,7 +14,7 @@
 
 #include "retarget/core/error.hpp"
 #include "retarget/io/mapping_file.hpp"
-#include "retarget/kinematics/forward_kinematics.hpp"
+#include "retarget/kinematics/limbs.hpp"
 
 namespace retarget::detail {
 
@@ -78,52 +78,13 @@ inline void checkLegsHangFromPelvis(const MappingFile& file, const Model& robot,
   }
 }
 
-/// The robot's forward axis as its knees say it (in the base frame, at `s`): a knee bends
-/// the shank backward, so the ankle moves against the forward direction when the knee flexes
-/// into its range. Zero when the mapping has no lower legs with a one-sided knee above a foot.
-inline Vector3 forwardFromKnees(const Model& robot, const std::vector<MappingEntry>& links,
-                                const Eigen::VectorXd& s) {
-  Vector3 sum = Vector3::Zero();
-  Data data(robot);
-  for (const char* side : {"Left", "Right"}) {
-    const MappingEntry *lower = nullptr, *foot = nullptr;
-    for (const MappingEntry& l : links) {
-      if (l.link->human == std::string(side) + "LowerLeg") lower = &l;
-      if (l.link->human == std::string(side) + "Foot") foot = &l;
-    }
-    if (!lower || !foot) continue;
-    // The knee: the joint that moves the lower leg's body (the last one above it).
-    const int body = robot.frame(lower->frame).body;
-    const int v = robot.body(body).variable;
-    if (body == 0 || v < 0) continue;
-    const JointLimits& l = robot.variable(v).limits;
-    if (!std::isfinite(l.lower) || !std::isfinite(l.upper)) continue;
-    const double room = std::max(l.upper - s[v], s[v] - l.lower);
-    if (room < 0.2) continue;
-    // Flex towards the side with room; a knee's range is mostly on one side of straight.
-    if (std::abs(l.upper) < 3.0 * std::abs(l.lower) && std::abs(l.lower) < 3.0 * std::abs(l.upper))
-      continue;  // a two-sided range says nothing about which way it bends
-    const double flex = std::abs(l.upper) > std::abs(l.lower) ? 0.3 : -0.3;
-    Eigen::VectorXd bent = s;
-    bent[v] += flex;
-    forwardKinematics(robot, data, Pose{}, s);
-    const Vector3 before = updateFramePlacement(robot, data, foot->frame).p;
-    forwardKinematics(robot, data, Pose{}, bent);
-    const Vector3 after = updateFramePlacement(robot, data, foot->frame).p;
-    Vector3 back = after - before;
-    back.z() = 0;
-    if (back.norm() > 1e-4) sum -= back.normalized();
-  }
-  return sum.norm() > 1e-9 ? Vector3(sum.normalized()) : Vector3::Zero();
-}
-
-/// Warns when `robot_forward` (turned into the base frame at `s`: the base at identity) is more
-/// than 60° from the forward the knees imply.
+/// Warns when `robot_forward` is more than 60° from the forward the knees imply (findLimbs:
+/// a knee flexes the shank backward, so the foot moves against forward).
 inline void checkForward(const MappingFile& file, const Model& robot,
-                         const std::vector<MappingEntry>& links, const Eigen::VectorXd& s,
                          std::vector<std::string>& warnings) {
-  const Vector3 knees = forwardFromKnees(robot, links, s);
-  if (knees.isZero()) return;
+  const Limbs limbs = findLimbs(robot);
+  if (!limbs.forwardFromKnees) return;
+  const Vector3& knees = limbs.forward;
   Vector3 stated = file.robotForward;
   stated.z() = 0;
   stated.normalize();
