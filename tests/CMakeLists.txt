@@ -29,6 +29,7 @@ add_executable(retarget_tests
   test_limb_order.cpp
   test_mjcf.cpp
   test_skeletons.cpp
+  test_init_map.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY} ${MUJOCO_LIBRARY})
@@ -103,6 +104,11 @@ if(TARGET retarget_cli)
     set_tests_properties(cli.info_mjcf PROPERTIES PASS_REGULAR_EXPRESSION
       "robot 'N1' [^\n]*: 30 links, 23 independent joints, nv = 29, floating base, mass 39.727 kg")
   endif()
+  # init-map writes a mapping that the command reads back and resolves before it says so.
+  add_test(NAME cli.init_map COMMAND retarget_cli init-map
+    ${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf --out ${CMAKE_CURRENT_BINARY_DIR}/drafted.yaml)
+  set_tests_properties(cli.init_map PROPERTIES PASS_REGULAR_EXPRESSION
+    "wrote [^\n]*drafted.yaml: 15 links with the base, feet found")
   add_test(NAME cli.bad_motion COMMAND retarget_cli run
     --robot ${PROJECT_SOURCE_DIR}/models/retarget_humanoid.urdf
     --map ${PROJECT_SOURCE_DIR}/configs/retarget_humanoid.yaml

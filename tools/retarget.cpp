@@ -8,6 +8,7 @@
 //   retarget demo [--out FILE.csv] [--report report.html]
 // Exit code 0 on success; 1 with a one-line reason on bad input (no partial output left).
 
+#include <retarget/init_map/mapping_draft.hpp>
 #include <retarget/io/bvh.hpp>
 #include <retarget/io/joint_csv.hpp>
 #include <retarget/io/mapping.hpp>
@@ -25,6 +26,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -351,11 +353,15 @@ int run(const RunOptions& options) {
   return 0;
 }
 
-int info(const std::string& urdf, bool fixed) {
+Model loadForInfo(const std::string& path, bool fixed) {
   // A URDF does not say whether its root floats (floating unless --fixed); an MJCF file does.
-  const Model model = fixed                                    ? loadRobot(urdf, Base::Fixed)
-                      : robotFormat(urdf) == RobotFormat::Mjcf ? loadMjcf(urdf)
-                                                               : loadUrdf(urdf, Base::Floating);
+  return fixed                                    ? loadRobot(path, Base::Fixed)
+         : robotFormat(path) == RobotFormat::Mjcf ? loadMjcf(path)
+                                                  : loadUrdf(path, Base::Floating);
+}
+
+int info(const std::string& urdf, bool fixed) {
+  const Model model = loadForInfo(urdf, fixed);
   std::printf("robot '%s' (%s): %d links, %d independent joints, nv = %d, %s base, mass %.3f kg\n",
               model.name().c_str(), urdf.c_str(), model.frameCount(), model.variableCount(),
               model.nv(), model.floatingBase() ? "floating" : "fixed", model.totalMass());
@@ -421,6 +427,33 @@ int info(const std::string& urdf, bool fixed) {
   return 0;
 }
 
+int initMap(const std::string& robotPath, bool fixed, const std::string& out) {
+  const auto start = std::chrono::steady_clock::now();
+  const Model model = loadForInfo(robotPath, fixed);
+  const MappingDraft draft = draftMapping(model);
+  std::ostringstream text;
+  writeMappingDraft(text, model, draft);
+  // The draft must run: read it back and resolve it against the robot and a person in the
+  // poses it lists, as `retarget run` will.
+  const MappingFile file = parseMapping(text.str(), out.empty() ? "<init-map>" : out);
+  ProceduralHumanMotion person;
+  std::vector<std::string> warnings;
+  resolveMapping(file, model, person.record(0.1, 60.0), nullptr, &warnings);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (out.empty()) {
+    std::fputs(text.str().c_str(), stdout);
+  } else {
+    writeAtomically(out, [&](std::ostream& f) { f << text.str(); });
+    std::printf("wrote %s: %zu links%s, feet %s, in %.2f s\n", out.c_str(),
+                draft.links.size() + (draft.base ? 1 : 0), draft.base ? " with the base" : "",
+                draft.feet.empty() ? "none" : "found", seconds);
+  }
+  for (const std::string& c : draft.checks) std::fprintf(stderr, "check: %s\n", c.c_str());
+  for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return 0;
+}
+
 int demo(const std::string& out, const std::string& reportPath) {
   // The shipped humanoid, its shipped mapping, a procedural person written as MVNX.
   const std::filesystem::path root = RETARGET_SOURCE_DIR;
@@ -450,6 +483,7 @@ void usage() {
       "               [--no-jump-recovery] [--no-foot-levelling] [--no-limb-order]\n"
       "               [--no-pivot]\n"
       "  retarget info R.{urdf,xml} [--fixed]\n"
+      "  retarget init-map R.{urdf,xml} [--fixed] [--out mapping.yaml]\n"
       "  retarget demo [--out joints.csv] [--report page.html]\n");
 }
 
@@ -519,6 +553,21 @@ int main(int argc, char** argv) {
     if (command == "info") {
       if (args.empty()) throw Error("info: give a URDF file");
       return info(args[0], args.size() > 1 && args[1] == "--fixed");
+    }
+    if (command == "init-map") {
+      std::string robot, out;
+      bool fixed = false;
+      for (std::size_t i = 0; i < args.size(); ++i)
+        if (args[i] == "--out")
+          out = value(i);
+        else if (args[i] == "--fixed")
+          fixed = true;
+        else if (robot.empty() && args[i].rfind("--", 0) != 0)
+          robot = args[i];
+        else
+          throw Error("init-map: unknown option '" + args[i] + "'");
+      if (robot.empty()) throw Error("init-map: give a robot file (URDF or MJCF)");
+      return initMap(robot, fixed, out);
     }
     if (command == "demo") {
       std::string out = "retarget_demo.csv", page;

@@ -1,0 +1,155 @@
+#pragma once
+// A foot's sole rectangle for balance and contacts, guessed from what the model holds
+// (docs/new_robot.md, "Soles"): frames level with the ground below the ankle (sites, fixed
+// links; not the foot's own joint frame), else
+// the foot's inertia read as a uniform box, else a foot in proportion to the leg. Each guess
+// says where it came from, so that the written mapping can say how far to trust it.
+// Set-up code: allocates, never called per tick.
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "retarget/init_map/robot_layout.hpp"
+
+namespace retarget {
+
+struct SoleGuess {
+  enum class Source {
+    Corners,     // three or more level frames at the bottom of the foot span the sole
+    LevelFrame,  // one level frame at the bottom (a sole frame); size in proportion to the leg
+    Inertia,     // the foot's inertia read as a uniform box
+    Proportion,  // nothing to go by: a foot in proportion to the leg, below the ankle
+  };
+  int frame = -1;  // the frame the rectangle is given in
+  double length = 0, width = 0;
+  Vector3 offset = Vector3::Zero();  // the sole's centre in that frame
+  Source source = Source::Proportion;
+};
+
+inline const char* toString(SoleGuess::Source source) {
+  switch (source) {
+    case SoleGuess::Source::Corners:
+      return "the level frames at the bottom of the foot, as its corners";
+    case SoleGuess::Source::LevelFrame:
+      return "the level frame at the bottom of the foot; the size in proportion to the leg";
+    case SoleGuess::Source::Inertia:
+      return "the foot's inertia read as a uniform box";
+    case SoleGuess::Source::Proportion:
+      return "proportion to the leg, below the ankle (the model says nothing of the sole)";
+  }
+  return "unknown";
+}
+
+/// `posture`: the robot standing (the ideal N-pose: legs straight, feet level), so that
+/// "level" and "bottom" mean what they mean on the ground. Needs the leg's foot (chain.end).
+inline SoleGuess guessSole(const Model& model, const LimbChain& leg, const Eigen::VectorXd& posture,
+                           const Vector3& forward) {
+  SoleGuess sole;
+  if (leg.end < 0) return sole;
+  Data data(model);
+  forwardKinematics(model, data, Pose::identity(), posture);
+  updateFramePlacements(model, data);
+  const int foot = leg.end;
+  // The foot's own frame: the first frame of its body (the link the body starts with).
+  int footFrame = -1;
+  for (int f = 0; f < model.frameCount() && footFrame < 0; ++f)
+    if (model.frame(f).body == foot) footFrame = f;
+  const Pose& footPose = data.oMf[std::size_t(footFrame)];
+  // A rectangle lies in its frame's x-y plane, its length along x: which of the foot frame's
+  // axes is nearer the robot's forward.
+  const bool footXForward =
+      std::abs(footPose.R.col(0).dot(forward)) >= std::abs(footPose.R.col(1).dot(forward));
+  // Typical human proportions: a foot a quarter of the leg long, 0.45 of that wide, the ankle
+  // 0.09 of the leg above the sole and 0.17 of the foot behind its centre.
+  const double length = 0.25 * leg.length, width = 0.45 * length;
+  // Level frames (z within 10° of up) at the foot's bottom.
+  std::vector<int> level;
+  double bottom = kInfinity;
+  // Not the body's own frame (its joint, the ankle), and below it.
+  for (int f = 0; f < model.frameCount(); ++f)
+    if (model.frame(f).body == foot && f != footFrame &&
+        data.oMf[std::size_t(f)].R(2, 2) > std::cos(10 * kPi / 180) &&
+        data.oMf[std::size_t(f)].p.z() < data.oMb[std::size_t(foot)].p.z() - 0.01)
+      bottom = std::min(bottom, data.oMf[std::size_t(f)].p.z()), level.push_back(f);
+  std::erase_if(level, [&](int f) { return data.oMf[std::size_t(f)].p.z() > bottom + 0.005; });
+  if (!level.empty()) {
+    // A frame named as a sole, if one is level at the bottom, is the one to give it in.
+    int chosen = level.front();
+    for (const int f : level)
+      if (model.frame(f).name.find("sole") != std::string::npos) chosen = f;
+    const Pose& ref = data.oMf[std::size_t(chosen)];
+    Eigen::Vector2d lo(kInfinity, kInfinity), hi(-kInfinity, -kInfinity);
+    for (const int f : level) {
+      const Vector3 p = ref.inverse().act(data.oMf[std::size_t(f)].p);
+      lo = lo.cwiseMin(p.head<2>());
+      hi = hi.cwiseMax(p.head<2>());
+    }
+    sole.frame = chosen;
+    const Eigen::Vector2d extent = hi - lo;
+    if (level.size() >= 3 && extent.minCoeff() > 0.02) {
+      sole.source = SoleGuess::Source::Corners;
+      sole.length = extent.x();
+      sole.width = extent.y();
+      sole.offset = Vector3(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), 0.0);
+    } else {
+      sole.source = SoleGuess::Source::LevelFrame;
+      // Length along the frame axis nearer the robot's forward.
+      const bool xForward =
+          std::abs(ref.R.col(0).dot(forward)) >= std::abs(ref.R.col(1).dot(forward));
+      sole.length = xForward ? length : width;
+      sole.width = xForward ? width : length;
+    }
+    return sole;
+  }
+  // The foot's inertia as a uniform box: sides from the principal moments, the sole its face
+  // nearest the ground, about the centre of mass.
+  sole.frame = footFrame;
+  const Frame& ff = model.frame(footFrame);
+  const Inertial& in = model.body(foot).inertial;
+  if (in.mass > 0) {
+    const Eigen::SelfAdjointEigenSolver<Matrix3> eig(in.inertia);
+    const Vector3 m = eig.eigenvalues();
+    Vector3 side;
+    for (int k = 0; k < 3; ++k) {
+      const double sq = 6.0 * (m.sum() - 2.0 * m[k]) / in.mass;
+      side[k] = sq > 0 ? std::sqrt(sq) : 0.0;
+    }
+    // In the foot frame: the box axes, and which is most vertical.
+    const Matrix3 axes = ff.body_M_frame.R.transpose() * eig.eigenvectors();
+    const Matrix3 world = footPose.R * axes;
+    int up = 0, along = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::abs(world(2, k)) > std::abs(world(2, up))) up = k;
+    along = up == 0 ? 1 : 0;
+    for (int k = 0; k < 3; ++k)
+      if (k != up && std::abs(world.col(k).dot(forward)) > std::abs(world.col(along).dot(forward)))
+        along = k;
+    const int across = 3 - up - along;
+    const double boxLength = side[along], boxWidth = side[across];
+    // Plausible as a foot: longer than wide, between a tenth and half the leg long.
+    if (boxLength > boxWidth && boxLength > 0.1 * leg.length && boxLength < 0.5 * leg.length &&
+        boxWidth > 0.02) {
+      const Vector3 com = ff.body_M_frame.inverse().act(in.com);
+      const Vector3 upAxis = axes.col(up) * (world(2, up) > 0 ? 1.0 : -1.0);
+      sole.source = SoleGuess::Source::Inertia;
+      sole.length = footXForward ? boxLength : boxWidth;
+      sole.width = footXForward ? boxWidth : boxLength;
+      sole.offset = com - 0.5 * side[up] * upAxis;
+      return sole;
+    }
+  }
+  // A foot in proportion to the leg, below and ahead of the ankle.
+  sole.source = SoleGuess::Source::Proportion;
+  sole.length = footXForward ? length : width;
+  sole.width = footXForward ? width : length;
+  const Vector3 down = footPose.R.transpose() * (-Vector3::UnitZ());
+  const Vector3 ahead = footPose.R.transpose() * forward;
+  sole.offset = 0.09 * leg.length * down + 0.17 * length * ahead;
+  return sole;
+}
+
+}  // namespace retarget

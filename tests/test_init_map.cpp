@@ -1,0 +1,186 @@
+// Drafted mappings (retarget init-map): the draft agrees with what was written by hand where
+// the hand-written mapping is known right, and runs unedited on every robot.
+#include <catch2/catch.hpp>
+#include <map>
+#include <sstream>
+
+#include "retarget/generators/human_motion.hpp"
+#include "retarget/init_map/mapping_draft.hpp"
+#include "retarget/io/bvh.hpp"
+#include "retarget/io/mapping.hpp"
+#include "retarget/model/load_robot.hpp"
+#include "retarget/offline/retarget_motion.hpp"
+#include "retarget/quality/motion_quality.hpp"
+#include "support.hpp"
+
+using namespace retarget;
+
+namespace {
+
+struct Robot {
+  std::string file, config;
+  bool fixed = false;
+};
+
+std::vector<Robot> sharedRobots() {
+  const auto r = test::sharedData() / "robots";
+  return {{(r / "icub/iCubGazeboV2_5.urdf").string(), "icub.yaml"},
+          {(r / "atlas/atlas_convex_hull.urdf").string(), "atlas.yaml"},
+          {(r / "nao/nao_V50.urdf").string(), "nao.yaml"},
+          {(r / "baxter/baxter.urdf").string(), "baxter.yaml", true},
+          {(r / "human/humanSubject01_66dof.urdf").string(), "human66.yaml"},
+          {(r / "human/humanSubject01_48dof.urdf").string(), "human48.yaml"},
+          {(r / "mjcf/apptronik_apollo/apptronik_apollo.xml").string(), "apollo.yaml"},
+          {(r / "mjcf/berkeley_humanoid/berkeley_humanoid.xml").string(), "berkeley_humanoid.yaml"},
+          {(r / "mjcf/fourier_n1/n1.xml").string(), "fourier_n1.yaml"}};
+}
+
+Model load(const Robot& r) {
+  return loadRobot(r.file, r.fixed ? Base::Fixed : Base::Floating);
+}
+
+MappingFile draftFile(const Model& model) {
+  std::ostringstream text;
+  writeMappingDraft(text, model, draftMapping(model));
+  return parseMapping(text.str(), "<draft of " + model.name() + ">");
+}
+
+/// human segment → the robot body its link is on.
+std::map<std::string, int> bodies(const Model& model, const MappingFile& file) {
+  std::map<std::string, int> out;
+  for (const MappingFile::Link& l : file.links)
+    out[l.human] = model.frame(model.frameIndex(l.robot)).body;
+  return out;
+}
+
+std::map<std::string, double> poseJoints(const MappingFile& file, const std::string& frame) {
+  for (const MappingFile::CalibrationPose& p : file.calibration)
+    if (p.frame == frame) return p.joints;
+  FAIL("no calibration pose " << frame);
+  return {};
+}
+
+}  // namespace
+
+TEST_CASE("init-map: the shipped humanoid's draft is its hand-written mapping", "[init_map]") {
+  // Guards the whole draft on the one robot the repository ships: the links (the same body for
+  // every segment), the forward axis, and the T-pose's shoulder rolls of ±π/2 that the
+  // hand-written file lists; no shared data needed.
+  const Model model =
+      loadUrdf((test::sourceDir() / "models/retarget_humanoid.urdf").string(), Base::Floating);
+  const MappingFile draft = draftFile(model);
+  const MappingFile hand =
+      loadMapping((test::sourceDir() / "configs/retarget_humanoid.yaml").string());
+  CHECK(bodies(model, draft) == bodies(model, hand));
+  CHECK((draft.robotForward - hand.robotForward).norm() < 1e-9);
+  for (const std::string frame : {"npose", "tpose"}) {
+    CAPTURE(frame);
+    const auto want = poseJoints(hand, frame);
+    auto got = poseJoints(draft, frame);
+    CHECK(got.size() == want.size());
+    for (const auto& [joint, value] : want) CHECK(got[joint] == Approx(value).margin(1e-4));
+  }
+  REQUIRE(draft.feet.size() == 2);
+  CHECK(draft.feet[0].frame == "l_sole");
+  CHECK(draft.feet[1].frame == "r_sole");
+}
+
+TEST_CASE("init-map: drafts of third-party robots agree with their hand-written mappings",
+          "[init_map][data]") {
+  // Each figure below was worked out by hand (configs/*.yaml): the links of the robots whose
+  // links a person chose the same way, NAO's and Atlas's calibration joints, and the soles that
+  // came from Apollo's corner sites, Berkeley's sole site (the centre; its size came from a
+  // collision box, which the model does not keep) and N1's foot inertia.
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: no third-party robots to draft");
+    return;
+  }
+  for (const Robot& r : sharedRobots()) {
+    CAPTURE(r.file);
+    const Model model = load(r);
+    const MappingFile draft = draftFile(model);
+    const MappingFile hand = loadMapping((test::sourceDir() / "configs" / r.config).string());
+    const auto drafted = bodies(model, draft), written = bodies(model, hand);
+    if (r.config == "icub.yaml" || r.config == "human66.yaml" || r.config == "human48.yaml" ||
+        r.config == "berkeley_humanoid.yaml" || r.config == "fourier_n1.yaml") {
+      // Every drafted segment on the body the person chose (the hand-written human models also
+      // map the spine, clavicles and toes, optionally).
+      for (const auto& [segment, body] : drafted) {
+        CAPTURE(segment);
+        REQUIRE(written.count(segment));
+        CHECK(written.at(segment) == body);
+      }
+      CHECK((draft.robotForward - hand.robotForward).norm() < 1e-9);
+    }
+    // NAO's T-pose as written lifts the arms by shoulder roll past its range (the draft keeps
+    // within it, another way): only its N-pose is compared.
+    if (r.config == "nao.yaml" || r.config == "atlas.yaml") {
+      for (const std::string frame : {"npose", "tpose"}) {
+        if (r.config == "nao.yaml" && frame == "tpose") continue;
+        CAPTURE(frame);
+        const auto want = poseJoints(hand, frame);
+        auto got = poseJoints(draft, frame);
+        for (const auto& [joint, value] : want) CHECK(got[joint] == Approx(value).margin(0.02));
+      }
+    }
+    // Soles: the centre and the size the person gave, from the same model data.
+    if (r.config == "apollo.yaml" || r.config == "berkeley_humanoid.yaml" ||
+        r.config == "fourier_n1.yaml") {
+      Data data(model);
+      forwardKinematics(model, data, Pose::identity(),
+                        Eigen::VectorXd::Zero(model.variableCount()));
+      updateFramePlacements(model, data);
+      REQUIRE(draft.feet.size() == 2);
+      for (std::size_t i = 0; i < 2; ++i) {
+        const MappingFile::Foot &d = draft.feet[i], &h = hand.feet[i];
+        const Vector3 dc = data.oMf[std::size_t(model.frameIndex(d.frame))].act(d.offset);
+        const Vector3 hc = data.oMf[std::size_t(model.frameIndex(h.frame))].act(h.offset);
+        CHECK((dc - hc).norm() < 0.003);
+        if (r.config == "berkeley_humanoid.yaml") continue;  // its size came from a collision box
+        CHECK(d.length == Approx(h.length).margin(0.003));
+        CHECK(d.width == Approx(h.width).margin(0.003));
+      }
+    }
+  }
+}
+
+TEST_CASE("init-map: every draft runs unedited on a CMU clip", "[init_map][data]") {
+  // Guards the acceptance's "runs unedited": each robot's draft read back, resolved against
+  // 02_01 and retargeted over it: no NaN, within the joint limits, no step not Ok, no frame with
+  // crossed feet or hands. The mean link error is printed against the hand-written mapping's.
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: no third-party robots to draft");
+    return;
+  }
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/02_01.bvh").string());
+  for (const Robot& r : sharedRobots()) {
+    CAPTURE(r.file);
+    const Model model = load(r);
+    const MappingFile file = draftFile(model);
+    std::vector<std::string> warnings;
+    const LinkMap map = resolveMapping(file, model, motion, nullptr, &warnings);
+    CHECK(warnings.empty());
+    std::vector<SoleRectangle> soles;
+    for (const MappingFile::Foot& foot : file.feet)
+      soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
+    MotionQuality quality(model, QualitySetup::from(model, map, soles));
+    long outside = 0, nonFinite = 0;
+    const RetargetingSummary summary = retargetMotion<LogMap>(
+        model, file, map, motion, 0.0,
+        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
+          quality.add(f.time, base, s, f);
+          nonFinite += !s.allFinite() || !base.p.allFinite() || !base.R.allFinite();
+          for (int i = 0; i < model.variableCount(); ++i)
+            outside +=
+                s[i] < model.variable(i).limits.lower || s[i] > model.variable(i).limits.upper;
+        });
+    std::printf("02_01 onto %s with its draft: mean link error %.3f deg\n", model.name().c_str(),
+                summary.meanOverLinks() * 180.0 / kPi);
+    CHECK(summary.frames == long(motion.frames.size()));
+    CHECK(summary.notOk == 0);
+    CHECK(nonFinite == 0);
+    CHECK(outside == 0);
+    CHECK(quality.clip().feetCrossed == 0);
+    CHECK(quality.clip().handsCrossed == 0);
+  }
+}
