@@ -87,8 +87,8 @@ TEST_CASE("init-map: the shipped humanoid's draft is its hand-written mapping", 
 
 TEST_CASE("init-map: drafts of third-party robots agree with their hand-written mappings",
           "[init_map][data]") {
-  // Each figure below was worked out by hand (configs/*.yaml): the links of the robots whose
-  // links a person chose the same way, NAO's and Atlas's calibration joints, and the soles that
+  // Each figure below was worked out by hand (configs/*.yaml): the links (on the same bodies),
+  // NAO's and Atlas's calibration joints, and the soles that
   // came from Apollo's corner sites, Berkeley's sole site (the centre; its size came from a
   // collision box, which the model does not keep) and N1's foot inertia.
   if (!test::haveSharedData()) {
@@ -101,8 +101,9 @@ TEST_CASE("init-map: drafts of third-party robots agree with their hand-written 
     const MappingFile draft = draftFile(model);
     const MappingFile hand = loadMapping((test::sourceDir() / "configs" / r.config).string());
     const auto drafted = bodies(model, draft), written = bodies(model, hand);
-    if (r.config == "icub.yaml" || r.config == "human66.yaml" || r.config == "human48.yaml" ||
-        r.config == "berkeley_humanoid.yaml" || r.config == "fourier_n1.yaml") {
+    // NAO's is the exception: its draft's upper arm is the body after the elbow yaw (the only
+    // joint that twists the upper arm), where the hand-written file maps the one before it.
+    if (r.config != "nao.yaml") {
       // Every drafted segment on the body the person chose (the hand-written human models also
       // map the spine, clavicles and toes, optionally).
       for (const auto& [segment, body] : drafted) {

@@ -203,10 +203,13 @@ inline IdealPoseSolution solveIdealPose(const Model& model, const RobotLayout& l
   };
   // One limb at a time, so that each finds its own best basin (a limb's restarts do not trade
   // against another's). A joint two limbs share (a mimic's leader) is solved with the first.
-  // Within the joint limits where the pose allows: a calibration posture past a limit makes the
-  // robot start where it cannot stay (NAO's T-pose with its shoulder roll past its range ended
-  // 10° worse on a CMU clip than an equally exact posture within it).
-  constexpr double kPull = 0.01, kLimitWeight = 1.0, kFootWeight = 0.5;
+  // Within the joint limits where the pose allows (weight 1 per radian past a limit): the
+  // retargeting starts from this posture, and a joint held past its limit there is a link that
+  // cannot follow its segment.
+  // The flexing plane sets the upper segment's twist, a weaker cue than where the segments
+  // point (weighed at 1.0, iCub's T-pose traded 6° of arm direction for it and ended 1.0° worse
+  // on 02_01 than its hand-written mapping; at 0.2, within 1° on all nine shared clips).
+  constexpr double kPull = 0.01, kLimitWeight = 1.0, kFootWeight = 0.5, kFlexWeight = 0.2;
   std::mt19937 random(20261222);  // seeded: the same robot always gives the same file
   for (std::size_t li = 0; li < limbs.size(); ++li) {
     const detail::LimbAxes& l = limbs[li];
@@ -220,7 +223,7 @@ inline IdealPoseSolution solveIdealPose(const Model& model, const RobotLayout& l
       r.segment<3>(0) = upperDir(l) - along;
       r.segment<3>(3) = lowerDir(l) - along;
       const Vector3 wanted = l.arm ? forward : Vector3(-forward);
-      r.segment<3>(6) = detail::unitOr(flexing(l), wanted) - wanted;
+      r.segment<3>(6) = kFlexWeight * (detail::unitOr(flexing(l), wanted) - wanted);
       if (l.footAxis >= 0) {
         const Vector3 up = data.oMb[std::size_t(l.foot)].R * l.footUp;
         r.segment<3>(9) = kFootWeight * (up - Vector3::UnitZ());

@@ -117,10 +117,14 @@ inline MappingDraft draftMapping(const Model& model) {
     const std::string hinge = model.body(chain->hinge).joint;
     const bool arm = chain->limb == Limb::LeftArm || chain->limb == Limb::RightArm;
     add(names[0], chain->upper,
-        std::string("the body the ") + (arm ? "elbow" : "knee") + " '" + hinge + "' hangs from");
+        chain->upperTwist >= 0
+            ? "after '" + model.body(chain->upperTwist).joint + "', the only joint that twists it"
+            : std::string("the body the ") + (arm ? "elbow" : "knee") + " '" + hinge +
+                  "' hangs from");
     add(names[1], chain->lower,
         chain->twist >= 0
-            ? "after the forearm twist '" + model.body(chain->twist).joint + "'"
+            ? "the last body above the wrist's joints, moved by '" +
+                  model.body(chain->twist).joint + "'"
             : std::string("moved by the ") + (arm ? "elbow" : "knee") +
                   (chain->hingeOneSided ? "" : " (its range is not one-sided: check)"));
     if (chain->end >= 0 && chain->end != chain->lower)
@@ -241,10 +245,16 @@ inline void writeMappingDraft(std::ostream& out, const Model& model, const Mappi
       << "calibration:\n";
   const std::string n = "arms down, elbows folding forward; " + fit(d.npose);
   const std::string t = "arms out sideways, palms down; " + fit(d.tpose);
-  if (nFirst) detail::writePose(out, model, "npose", d.npose, n);
-  detail::writePose(out, model, "tpose", d.tpose, t);
-  detail::writePose(out, model, "identity", d.tpose, "MVN's identity pose: as the T-pose");
-  if (!nFirst) detail::writePose(out, model, "npose", d.npose, n);
+  const std::string identity = "MVN's identity pose (every segment world-aligned): as the T-pose";
+  if (nFirst) {
+    detail::writePose(out, model, "npose", d.npose, n);
+    detail::writePose(out, model, "tpose", d.tpose, t);
+    detail::writePose(out, model, "identity", d.tpose, identity);
+  } else {
+    detail::writePose(out, model, "identity", d.tpose, identity);
+    detail::writePose(out, model, "tpose", d.tpose, t);
+    detail::writePose(out, model, "npose", d.npose, n);
+  }
   detail::writePose(out, model, "rest", d.tpose,
                     "any other BVH rest pose: solved from the T-pose's joints");
   if (d.jointVelocityLimit)

@@ -7,11 +7,13 @@
 // On it:
 // - the hinge (elbow, knee) is the flexion joint nearest halfway along the path: its axis
 //   across the distal segment, one-sided ranges preferred (a knee bends one way);
-// - the upper segment (UpperArm, UpperLeg) is the body the hinge hangs from: below every
-//   shoulder or hip joint, so it takes the whole upper segment's orientation;
-// - the lower segment (ForeArm, LowerLeg) is the hinge's body, or, on an arm, the body after a
-//   twist joint along the forearm when one follows the hinge in the forearm's upper half (the
-//   forearm's pronation is then the robot's too; a twist at the wrist turns the hand);
+// - the upper segment (UpperArm, UpperLeg) is the body the hinge hangs from, above the joints
+//   that share the hinge's origin (a ball joint's other axes), unless the only twist of the
+//   upper segment is among those (NAO's elbow yaw): below every joint that turns it, so that it
+//   takes the whole upper segment's orientation;
+// - the lower segment (ForeArm, LowerLeg) is the hinge's body, or, on an arm, the last body
+//   above the wrist's joints when there are joints between the elbow and the wrist (a forearm
+//   twist: its pronation is then the robot's too);
 // - the hand is the first body below that with several child bodies (a palm with fingers) or
 //   the end of the path; the foot is the last body of the ankle's joints (those within a tenth
 //   of the leg's length of the first joint below the knee), so toes stay off it.
@@ -38,7 +40,8 @@ struct LimbChain {
   int lower = -1;              // ForeArm / LowerLeg
   int end = -1;                // Hand / Foot
   int hinge = -1;              // the elbow's or knee's body (its joint flexes the limb)
-  int twist = -1;              // the forearm twist's body, when the lower segment follows it
+  int twist = -1;              // the forearm's body when it lies below the elbow's (joints between)
+  int upperTwist = -1;         // a twist at the hinge that is the upper segment's (NAO's elbow yaw)
   bool hingeOneSided = false;  // the hinge's range lies (mostly) on one side of zero
   double length = 0.0;         // m: along the path, from its first joint to the far end
   Vector3 farPoint = Vector3::Zero();  // the end's farthest frame, base frame at zero
@@ -143,6 +146,24 @@ inline LimbChain findChain(const Model& model, const Data& zero, const Limbs& li
   };
   std::size_t upperAt = std::size_t(best) - 1;
   while (upperAt > 0 && atHinge(chain.path[upperAt])) --upperAt;
+  // Unless nothing above the cluster twists the upper segment: then a twist in the cluster is
+  // the upper segment's own (NAO's elbow yaw, at the elbow, turns the upper arm: its shoulder
+  // has pitch and roll only), and the upper segment is the body it moves.
+  {
+    const Vector3 along = (hingeAt - zero.oMb[std::size_t(chain.path.front())].p).normalized();
+    const auto twists = [&](std::size_t k) {
+      const int b = chain.path[k];
+      return drivesOwnJoint(model, b) &&
+             std::abs(zero.axis[std::size_t(b)].dot(along)) > std::cos(25.0 * kPi / 180);
+    };
+    bool twisted = false;
+    for (std::size_t k = 0; k <= upperAt; ++k) twisted = twisted || twists(k);
+    for (std::size_t k = upperAt + 1; !twisted && k < std::size_t(best); ++k)
+      if (twists(k)) {
+        chain.upperTwist = chain.path[k];
+        upperAt = k;
+      }
+  }
   chain.upper = chain.path[upperAt];
   std::size_t lowerAt = std::size_t(best);
   while (lowerAt + 1 < chain.path.size() && atHinge(chain.path[lowerAt + 1])) ++lowerAt;
@@ -178,23 +199,20 @@ inline LimbChain findChain(const Model& model, const Data& zero, const Limbs& li
       break;
     }
   }
-  // A twist along the forearm, near the elbow, moves the forearm segment.
+  // The forearm runs from the elbow to the wrist, the wrist being the joints at the hand's root
+  // (those within 6 % of the arm's length of the hand's joint: iCub's pitch and yaw, DH-offset
+  // by 2 cm; Baxter's w2, 12 cm beyond w1, is a hand roll of its own). The forearm segment is
+  // the body above them when the elbow's cluster ends before it: it then takes the forearm's
+  // twist too (iCub's wrist_prosup, Baxter's w0 and w1).
   if (chain.end >= 0) {
-    const Vector3 forearm =
-        (zero.oMb[std::size_t(chain.end)].p - zero.oMb[std::size_t(chain.hinge)].p);
-    for (std::size_t k = std::size_t(best) + 1; k < indexOf(chain.end) && forearm.norm() > 1e-6;
-         ++k) {
-      const int b = chain.path[k];
-      if (!drivesOwnJoint(model, b)) continue;
-      const double along =
-          (zero.oMb[std::size_t(b)].p - zero.oMb[std::size_t(chain.hinge)].p).norm() /
-          forearm.norm();
-      if (along < 0.5 &&
-          std::abs(zero.axis[std::size_t(b)].dot(forearm.normalized())) > std::cos(0.45)) {
-        chain.twist = b;
-        chain.lower = b;
-      }
-      break;  // only the joint right after the hinge counts as the forearm's twist
+    const Vector3 wrist = zero.oMb[std::size_t(chain.end)].p;
+    std::size_t first = indexOf(chain.end);
+    while (first > std::size_t(best) + 1 &&
+           (zero.oMb[std::size_t(chain.path[first - 1])].p - wrist).norm() <= 0.06 * chain.length)
+      --first;
+    if (first > std::size_t(best) + 1) {
+      chain.lower = chain.path[first - 1];
+      chain.twist = chain.lower;
     }
   }
   return chain;
