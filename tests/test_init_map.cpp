@@ -4,7 +4,6 @@
 #include <map>
 #include <sstream>
 
-#include "retarget/generators/human_motion.hpp"
 #include "retarget/init_map/mapping_draft.hpp"
 #include "retarget/io/bvh.hpp"
 #include "retarget/io/mapping.hpp"
@@ -88,9 +87,8 @@ TEST_CASE("init-map: the shipped humanoid's draft is its hand-written mapping", 
 TEST_CASE("init-map: drafts of third-party robots agree with their hand-written mappings",
           "[init_map][data]") {
   // Each figure below was worked out by hand (configs/*.yaml): the links (on the same bodies),
-  // NAO's and Atlas's calibration joints, and the soles that
-  // came from Apollo's corner sites, Berkeley's sole site (the centre; its size came from a
-  // collision box, which the model does not keep) and N1's foot inertia.
+  // NAO's and Atlas's calibration joints, and the soles that came from Apollo's corner sites,
+  // Berkeley's collision box, N1's foot inertia and (the centre) Atlas's sole frame in Drake.
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: no third-party robots to draft");
     return;
@@ -126,7 +124,7 @@ TEST_CASE("init-map: drafts of third-party robots agree with their hand-written 
     }
     // Soles: the centre and the size the person gave, from the same model data.
     if (r.config == "apollo.yaml" || r.config == "berkeley_humanoid.yaml" ||
-        r.config == "fourier_n1.yaml") {
+        r.config == "fourier_n1.yaml" || r.config == "atlas.yaml") {
       Data data(model);
       forwardKinematics(model, data, Pose::identity(),
                         Eigen::VectorXd::Zero(model.variableCount()));
@@ -137,7 +135,7 @@ TEST_CASE("init-map: drafts of third-party robots agree with their hand-written 
         const Vector3 dc = data.oMf[std::size_t(model.frameIndex(d.frame))].act(d.offset);
         const Vector3 hc = data.oMf[std::size_t(model.frameIndex(h.frame))].act(h.offset);
         CHECK((dc - hc).norm() < 0.003);
-        if (r.config == "berkeley_humanoid.yaml") continue;  // its size came from a collision box
+        if (r.config == "atlas.yaml") continue;  // the hand-written size is Drake's, not the box's
         CHECK(d.length == Approx(h.length).margin(0.003));
         CHECK(d.width == Approx(h.width).margin(0.003));
       }
@@ -183,5 +181,107 @@ TEST_CASE("init-map: every draft runs unedited on a CMU clip", "[init_map][data]
     CHECK(outside == 0);
     CHECK(quality.clip().feetCrossed == 0);
     CHECK(quality.clip().handsCrossed == 0);
+  }
+}
+
+namespace {
+
+/// A biped written for the sole tests: a pelvis, per leg a hip, a knee (one-sided) and an
+/// ankle, and a foot whose collision is `footCollision` (URDF text).
+std::string biped(const std::string& footCollision) {
+  std::string legs;
+  for (const auto& [side, y] : {std::pair{"l", 0.1}, std::pair{"r", -0.1}}) {
+    const std::string s = side;
+    const auto joint = [&](const std::string& name, const std::string& parent,
+                           const std::string& child, const std::string& xyz,
+                           const std::string& limits) {
+      return "<joint name='" + name + "' type='revolute'><parent link='" + parent +
+             "'/><child link='" + child + "'/><origin xyz='" + xyz +
+             "'/><axis xyz='0 1 0'/><limit " + limits + " effort='1' velocity='5'/></joint>";
+    };
+    legs += "<link name='" + s + "_thigh'/><link name='" + s + "_shank'/><link name='" + s +
+            "_foot'><collision>" + footCollision + "</collision></link>" +
+            joint(s + "_hip", "pelvis", s + "_thigh", "0 " + std::to_string(y) + " 0",
+                  "lower='-1' upper='1'") +
+            joint(s + "_knee", s + "_thigh", s + "_shank", "0 0 -0.4", "lower='0' upper='2'") +
+            joint(s + "_ankle", s + "_shank", s + "_foot", "0 0 -0.4", "lower='-1' upper='1'");
+  }
+  return "<robot name='biped'><link name='pelvis'/>" + legs + "</robot>";
+}
+
+}  // namespace
+
+TEST_CASE("init-map: collision shapes are read from URDF and MJCF", "[init_map][model]") {
+  // Guards the shapes a sole is found from: type, size convention (half extents, half length)
+  // and placement, as written in each format; meshes and visual geoms are not shapes.
+  const ModelDescription urdf = urdfDescriptionFromString(
+      "<robot name='r'><link name='a'>"
+      "<collision><origin xyz='0.1 0 -0.05' rpy='0 0 1.5707963267948966'/>"
+      "<geometry><box size='0.2 0.1 0.04'/></geometry></collision>"
+      "<collision><geometry><cylinder radius='0.03' length='0.1'/></geometry></collision>"
+      "<collision><geometry><sphere radius='0.02'/></geometry></collision>"
+      "<collision><geometry><mesh filename='foot.stl'/></geometry></collision>"
+      "</link></robot>");
+  REQUIRE(urdf.links.size() == 1);
+  const auto& u = urdf.links[0].collisions;
+  REQUIRE(u.size() == 3);
+  CHECK(u[0].type == CollisionShape::Type::Box);
+  CHECK((u[0].size - Vector3(0.1, 0.05, 0.02)).norm() < 1e-15);
+  CHECK((u[0].link_M_shape.p - Vector3(0.1, 0, -0.05)).norm() < 1e-15);
+  CHECK((u[0].link_M_shape.R * Vector3::UnitX() - Vector3::UnitY()).norm() < 1e-12);
+  CHECK(u[1].type == CollisionShape::Type::Cylinder);
+  CHECK((u[1].size - Vector3(0.03, 0.05, 0)).norm() < 1e-15);
+  CHECK(u[2].type == CollisionShape::Type::Sphere);
+  CHECK(u[2].size.x() == 0.02);
+  const MjcfDescription mjcf = mjcfDescriptionFromString(
+      "<mujoco><worldbody><body name='b'><freejoint/>"
+      "<geom type='box' size='0.1 0.05 0.02' pos='0.1 0 -0.05'/>"
+      "<geom type='capsule' fromto='0 0 0 0 0 -0.2' size='0.03'/>"
+      "<geom type='box' size='1 1 1' contype='0' conaffinity='0'/>"
+      "</body></worldbody></mujoco>");
+  const LinkDescription* b = nullptr;
+  for (const LinkDescription& l : mjcf.description.links)
+    if (l.name == "b") b = &l;
+  REQUIRE(b);
+  REQUIRE(b->collisions.size() == 2);
+  CHECK(b->collisions[0].type == CollisionShape::Type::Box);
+  CHECK((b->collisions[0].size - Vector3(0.1, 0.05, 0.02)).norm() < 1e-15);
+  CHECK((b->collisions[0].link_M_shape.p - Vector3(0.1, 0, -0.05)).norm() < 1e-15);
+  CHECK(b->collisions[1].type == CollisionShape::Type::Capsule);
+  CHECK((b->collisions[1].size - Vector3(0.03, 0.1, 0)).norm() < 1e-15);
+  CHECK((b->collisions[1].link_M_shape.p - Vector3(0, 0, -0.1)).norm() < 1e-15);
+}
+
+TEST_CASE("init-map: a sole from the foot's collision shapes", "[init_map]") {
+  // Guards guessSole against soles worked out from the written shapes: a box's bottom face, a
+  // vertical cylinder's bottom disc (its bounding square), and a ball foot, which has no sole
+  // to read (the draft then falls back to proportion).
+  struct Case {
+    std::string collision;
+    double length, width;
+    Vector3 centre;  // in the foot frame
+    SoleGuess::Source source;
+  };
+  const std::vector<Case> cases = {
+      {"<origin xyz='0.05 0 -0.06'/><geometry><box size='0.2 0.1 0.04'/></geometry>", 0.2, 0.1,
+       Vector3(0.05, 0, -0.08), SoleGuess::Source::Collision},
+      {"<origin xyz='0.02 0 -0.05'/><geometry><cylinder radius='0.06' length='0.02'/></geometry>",
+       0.12, 0.12, Vector3(0.02, 0, -0.06), SoleGuess::Source::Collision},
+      {"<geometry><sphere radius='0.01'/></geometry>", 0.25 * 0.8, 0.45 * 0.25 * 0.8,
+       Vector3::Zero(), SoleGuess::Source::Proportion},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.collision);
+    const Model model = loadUrdfString(biped(c.collision), Base::Floating);
+    const RobotLayout layout = findRobotLayout(model);
+    REQUIRE(layout.leftLeg.end >= 0);
+    REQUIRE(model.body(layout.leftLeg.end).name == "l_foot");
+    const SoleGuess sole = guessSole(
+        model, layout.leftLeg, Eigen::VectorXd::Zero(model.variableCount()), Vector3::UnitX());
+    CHECK(sole.source == c.source);
+    CHECK(model.frame(sole.frame).name == "l_foot");
+    CHECK(sole.length == Approx(c.length).margin(1e-3));
+    CHECK(sole.width == Approx(c.width).margin(1e-3));
+    if (c.source == SoleGuess::Source::Collision) CHECK((sole.offset - c.centre).norm() < 1e-3);
   }
 }

@@ -274,7 +274,10 @@ inline void writeMappingDraft(std::ostream& out, const Model& model, const Mappi
       out << "  " << f.side << ": {frame: " << detail::yamlName(f.frame) << ", size: ["
           << detail::draftNumber(f.length, "%.3f") << ", " << detail::draftNumber(f.width, "%.3f")
           << "], offset: " << detail::draftVector(f.offset) << "}   # from " << toString(f.source)
-          << (f.source == SoleGuess::Source::Corners ? "" : " (check)") << "\n";
+          << (f.source == SoleGuess::Source::Corners || f.source == SoleGuess::Source::Collision
+                  ? ""
+                  : " (check)")
+          << "\n";
   }
 }
 

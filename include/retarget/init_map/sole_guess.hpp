@@ -1,13 +1,15 @@
 #pragma once
 // A foot's sole rectangle for balance and contacts, guessed from what the model holds
-// (docs/new_robot.md, "Soles"): frames level with the ground below the ankle (sites, fixed
-// links; not the foot's own joint frame), else
+// (docs/new_robot.md): frames level with the ground below the ankle (sites, fixed links; not the
+// foot's own joint frame) as its corners, else the lowest points of the foot's collision shapes
+// (in such a frame, or the foot's own), else
 // the foot's inertia read as a uniform box, else a foot in proportion to the leg. Each guess
 // says where it came from, so that the written mapping can say how far to trust it.
 // Set-up code: allocates, never called per tick.
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,7 @@ namespace retarget {
 struct SoleGuess {
   enum class Source {
     Corners,     // three or more level frames at the bottom of the foot span the sole
+    Collision,   // the lowest points of the foot's collision shapes (boxes, spheres, cylinders)
     LevelFrame,  // one level frame at the bottom (a sole frame); size in proportion to the leg
     Inertia,     // the foot's inertia read as a uniform box
     Proportion,  // nothing to go by: a foot in proportion to the leg, below the ankle
@@ -34,6 +37,8 @@ inline const char* toString(SoleGuess::Source source) {
   switch (source) {
     case SoleGuess::Source::Corners:
       return "the level frames at the bottom of the foot, as its corners";
+    case SoleGuess::Source::Collision:
+      return "the lowest points of the foot's collision shapes";
     case SoleGuess::Source::LevelFrame:
       return "the level frame at the bottom of the foot; the size in proportion to the leg";
     case SoleGuess::Source::Inertia:
@@ -43,6 +48,90 @@ inline const char* toString(SoleGuess::Source source) {
   }
   return "unknown";
 }
+
+namespace detail {
+
+/// Points on a collision shape's surface, in its link frame: those near the ground outline what
+/// touches it (a box's corners, a cylinder's end circles, spheres sampled evenly).
+inline std::vector<Vector3> shapePoints(const CollisionShape& shape) {
+  std::vector<Vector3> points;
+  const auto add = [&](const Vector3& p) { points.push_back(shape.link_M_shape.act(p)); };
+  const auto sphere = [&](const Vector3& centre, double r, double side) {
+    // A Fibonacci lattice of 400 points; side ±1 keeps one hemisphere along z (a capsule's cap).
+    for (int i = 0; i < 400; ++i) {
+      const double z = 1 - (2 * i + 1) / 400.0, rho = std::sqrt(1 - z * z);
+      const double a = i * kPi * (3 - std::sqrt(5.0));
+      if (side * z >= 0 || side == 0)
+        add(centre + r * Vector3(rho * std::cos(a), rho * std::sin(a), z));
+    }
+  };
+  const auto circles = [&](double r, double h) {
+    for (const double z : {-h, h})
+      for (int i = 0; i < 64; ++i)
+        add(Vector3(r * std::cos(2 * kPi * i / 64), r * std::sin(2 * kPi * i / 64), z));
+  };
+  const Vector3& s = shape.size;
+  switch (shape.type) {
+    case CollisionShape::Type::Box:
+      for (int i = 0; i < 8; ++i)
+        add(Vector3((i & 1 ? 1 : -1) * s.x(), (i & 2 ? 1 : -1) * s.y(), (i & 4 ? 1 : -1) * s.z()));
+      break;
+    case CollisionShape::Type::Sphere:
+      sphere(Vector3::Zero(), s.x(), 0);
+      break;
+    case CollisionShape::Type::Cylinder:
+      circles(s.x(), s.y());
+      break;
+    case CollisionShape::Type::Capsule:
+      circles(s.x(), s.y());
+      sphere(Vector3(0, 0, s.y()), s.x(), 1);
+      sphere(Vector3(0, 0, -s.y()), s.x(), -1);
+      break;
+  }
+  return points;
+}
+
+struct ShapeSole {
+  double length = 0, width = 0;
+  Vector3 offset = Vector3::Zero();
+  double x() const { return length; }
+  double y() const { return width; }
+};
+
+/// The foot's sole from its collision shapes: the points within 3 mm of their lowest, their
+/// bounding rectangle in `ref`'s x-y. None without shapes or when that rectangle is narrower
+/// than 2 cm either way (a point or a line: a ball foot, a capsule's underside).
+inline std::optional<ShapeSole> soleFromShapes(const Model& model, const Data& data, int foot,
+                                               const Pose& ref) {
+  std::vector<Vector3> points;
+  for (int f = 0; f < model.frameCount(); ++f)
+    if (model.frame(f).body == foot)
+      for (const CollisionShape& shape : model.frame(f).collisions)
+        for (const Vector3& p : shapePoints(shape))
+          points.push_back(data.oMf[std::size_t(f)].act(p));
+  if (points.empty()) return std::nullopt;
+  double bottom = kInfinity;
+  for (const Vector3& p : points) bottom = std::min(bottom, p.z());
+  Vector3 lo = Vector3::Constant(kInfinity), hi = Vector3::Constant(-kInfinity);
+  double z = 0;
+  int n = 0;
+  for (const Vector3& p : points)
+    if (p.z() <= bottom + 0.003) {
+      const Vector3 local = ref.inverse().act(p);
+      lo = lo.cwiseMin(local);
+      hi = hi.cwiseMax(local);
+      z += local.z();
+      ++n;
+    }
+  if (n < 3 || (hi - lo).head<2>().minCoeff() < 0.02) return std::nullopt;
+  ShapeSole sole;
+  sole.length = hi.x() - lo.x();
+  sole.width = hi.y() - lo.y();
+  sole.offset = Vector3(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), z / n);
+  return sole;
+}
+
+}  // namespace detail
 
 /// `posture`: the robot standing (the ideal N-pose: legs straight, feet level), so that
 /// "level" and "bottom" mean what they mean on the ground. Needs the leg's foot (chain.end).
@@ -95,6 +184,11 @@ inline SoleGuess guessSole(const Model& model, const LimbChain& leg, const Eigen
       sole.length = extent.x();
       sole.width = extent.y();
       sole.offset = Vector3(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), 0.0);
+    } else if (const auto shapes = detail::soleFromShapes(model, data, foot, ref)) {
+      sole.source = SoleGuess::Source::Collision;
+      sole.length = shapes->x();
+      sole.width = shapes->y();
+      sole.offset = shapes->offset;
     } else {
       sole.source = SoleGuess::Source::LevelFrame;
       // Length along the frame axis nearer the robot's forward.
@@ -105,9 +199,18 @@ inline SoleGuess guessSole(const Model& model, const LimbChain& leg, const Eigen
     }
     return sole;
   }
+  sole.frame = footFrame;
+  // The collision shapes, in the foot's own frame when it stands level.
+  if (footPose.R(2, 2) > std::cos(10 * kPi / 180))
+    if (const auto shapes = detail::soleFromShapes(model, data, foot, footPose)) {
+      sole.source = SoleGuess::Source::Collision;
+      sole.length = shapes->x();
+      sole.width = shapes->y();
+      sole.offset = shapes->offset;
+      return sole;
+    }
   // The foot's inertia as a uniform box: sides from the principal moments, the sole its face
   // nearest the ground, about the centre of mass.
-  sole.frame = footFrame;
   const Frame& ff = model.frame(footFrame);
   const Inertial& in = model.body(foot).inertial;
   if (in.mass > 0) {

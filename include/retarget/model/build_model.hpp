@@ -119,7 +119,7 @@ inline Model buildModel(const ModelDescription& description, Base base) {
     const LinkDescription& l = description.links[link];
     visited[link] = 1;
     model.frameByName_[l.name] = model.frameCount();
-    model.frames_.push_back({l.name, body, body_M_frame, l.inertial});
+    model.frames_.push_back({l.name, body, body_M_frame, l.inertial, l.collisions});
     Body& b = model.bodies_[body];
     b.inertial = detail::mergeInertial(b.inertial, l.inertial, body_M_frame);
   };

@@ -53,9 +53,22 @@ struct Inertial {
   Matrix3 inertia = Matrix3::Zero();
 };
 
+/// A primitive collision shape of a link, in the link frame (URDF <collision>, MJCF geoms that
+/// collide): what a drafted mapping reads a sole from (init_map/sole_guess.hpp). Meshes are not
+/// kept: their files are not read.
+struct CollisionShape {
+  enum class Type { Box, Sphere, Cylinder, Capsule };
+  Type type = Type::Box;
+  Pose link_M_shape;
+  /// Box: half extents. Sphere: radius. Cylinder and capsule: radius, half length along the
+  /// shape's z (a capsule's without its caps).
+  Vector3 size = Vector3::Zero();
+};
+
 struct LinkDescription {
   std::string name;
   Inertial inertial;  // mass 0 for a massless frame (a sole, a sensor)
+  std::vector<CollisionShape> collisions;
 };
 
 /// A mimic joint's position is multiplier · position(joint) + offset.

@@ -148,7 +148,7 @@ class Reader {
       return;
     }
     result_.base = Base::Fixed;
-    result_.description.links.push_back({"world", {}});
+    result_.description.links.push_back({"world", {}, {}});
     walkChildren(world, "world", Pose::identity(), childClass(world, 0), nullptr);
   }
 
@@ -173,7 +173,7 @@ class Reader {
     const std::string name = bodyName(e);
     const Pose parent_M_body = placed.world_M_parent * pose(plain(e), compiler_);
 
-    LinkDescription link{name, {}};
+    LinkDescription link{name, {}, {}};
     bodyLinks_.insert(name);
     std::vector<const tinyxml2::XMLElement*> joints;
     const tinyxml2::XMLElement* inertial = nullptr;
@@ -258,7 +258,7 @@ class Reader {
         d.child = name;
       } else {
         d.child = name + "@" + d.name;
-        result_.description.links.push_back({d.child, {}});
+        result_.description.links.push_back({d.child, {}, {}});
       }
       result_.description.joints.push_back(d);
       from = d.child;
@@ -347,8 +347,12 @@ class Reader {
       } else if (tag == "site") {
         addSite(resolve(c, cls), link, link_M_e);
       } else if (tag == "geom") {
+        const Resolved geom = resolve(c, cls);
+        if (const auto shape = geomCollision(geom, link_M_e, compiler_))
+          for (LinkDescription& l : result_.description.links)
+            if (l.name == link) l.collisions.push_back(*shape);
         if (!geoms) continue;
-        if (const auto g = geomInertial(resolve(c, cls), link_M_e, compiler_))
+        if (const auto g = geomInertial(geom, link_M_e, compiler_))
           *geoms = detail::mergeInertial(*geoms, *g, Pose::identity());
       } else if (tag == "joint" || tag == "freejoint" || tag == "inertial") {
         if (!isBody)
@@ -365,7 +369,7 @@ class Reader {
     for (const LinkDescription& l : result_.description.links)
       if (l.name == name)
         throw Error(site.where + ": site '" + name + "' has the name of a body or site");
-    result_.description.links.push_back({name, {}});
+    result_.description.links.push_back({name, {}, {}});
     JointDescription fixed;
     fixed.name = std::string(name) + "@site";
     fixed.parent = link;

@@ -53,7 +53,8 @@ struct Frame {
   std::string name;
   int body = 0;
   Pose body_M_frame;
-  Inertial inertial;  // the link's own inertial, in the link frame
+  Inertial inertial;                       // the link's own inertial, in the link frame
+  std::vector<CollisionShape> collisions;  // the link's, in the link frame
 };
 
 /// An independent joint coordinate.

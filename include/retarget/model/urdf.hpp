@@ -117,6 +117,32 @@ inline ModelDescription urdfDescriptionFromString(const std::string& xml,
       l.inertial.com = origin.p;
       l.inertial.inertia = origin.R * inertia * origin.R.transpose();
     }
+    for (const auto& c : link->collision_array) {
+      if (!c || !c->geometry) continue;
+      CollisionShape shape;
+      shape.link_M_shape = detail::toPose(c->origin);
+      switch (c->geometry->type) {
+        case urdf::Geometry::BOX: {
+          const auto& box = static_cast<const urdf::Box&>(*c->geometry);
+          shape.type = CollisionShape::Type::Box;
+          shape.size = 0.5 * Vector3(box.dim.x, box.dim.y, box.dim.z);
+          break;
+        }
+        case urdf::Geometry::SPHERE:
+          shape.type = CollisionShape::Type::Sphere;
+          shape.size.x() = static_cast<const urdf::Sphere&>(*c->geometry).radius;
+          break;
+        case urdf::Geometry::CYLINDER: {
+          const auto& cylinder = static_cast<const urdf::Cylinder&>(*c->geometry);
+          shape.type = CollisionShape::Type::Cylinder;
+          shape.size = Vector3(cylinder.radius, 0.5 * cylinder.length, 0.0);
+          break;
+        }
+        default:
+          continue;  // a mesh: its file is not read
+      }
+      l.collisions.push_back(shape);
+    }
     d.links.push_back(l);
   }
   for (const auto& [name, joint] : urdf->joints_) {

@@ -23,7 +23,7 @@ class DescriptionBuilder {
   explicit DescriptionBuilder(ModelDescription& d) : d_(d) {}
 
   void link(const std::string& name, const Inertial& inertial = {}) {
-    d_.links.push_back({name, inertial});
+    d_.links.push_back({name, inertial, {}});
   }
   void revolute(const std::string& name, const std::string& parent, const std::string& child,
                 const Pose& origin, const Vector3& axis, double lower, double upper,

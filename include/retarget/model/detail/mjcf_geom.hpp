@@ -162,4 +162,37 @@ inline std::optional<Inertial> geomInertial(const Resolved& g, const Pose& body_
   return in;
 }
 
+/// The collision shape a geom gives its body (in the body frame), or nullopt: a geom that
+/// collides with nothing (contype and conaffinity 0: a visual one), a mesh, a plane or a height
+/// field, or one whose size cannot be read (an error only where its mass is needed).
+inline std::optional<CollisionShape> geomCollision(const Resolved& g, const Pose& body_M_parent,
+                                                   const Compiler& compiler) {
+  if (g.number("contype", 1) == 0 && g.number("conaffinity", 1) == 0) return std::nullopt;
+  CollisionShape shape;
+  switch (geomType(g)) {
+    case GeomType::Box:
+      shape.type = CollisionShape::Type::Box;
+      break;
+    case GeomType::Sphere:
+      shape.type = CollisionShape::Type::Sphere;
+      break;
+    case GeomType::Cylinder:
+      shape.type = CollisionShape::Type::Cylinder;
+      break;
+    case GeomType::Capsule:
+      shape.type = CollisionShape::Type::Capsule;
+      break;
+    default:
+      return std::nullopt;
+  }
+  try {
+    const Geom geom = readGeom(g, body_M_parent, compiler);
+    shape.link_M_shape = geom.body_M_geom;
+    shape.size = geom.size;
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+  return shape;
+}
+
 }  // namespace retarget::detail::mjcf
