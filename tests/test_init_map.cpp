@@ -143,10 +143,14 @@ TEST_CASE("init-map: drafts of third-party robots agree with their hand-written 
   }
 }
 
-TEST_CASE("init-map: every draft runs unedited on a CMU clip", "[init_map][data]") {
-  // Guards the acceptance's "runs unedited": each robot's draft read back, resolved against
-  // 02_01 and retargeted over it: no NaN, within the joint limits, no step not Ok, no frame with
-  // crossed feet or hands. The mean link error is printed against the hand-written mapping's.
+TEST_CASE(
+    "init-map: every draft runs a CMU clip unedited, within 1 deg of its hand-written mapping",
+    "[init_map][data]") {
+  // Guards the acceptance on 02_01: each robot's draft read back, resolved against the clip and
+  // retargeted over it: no NaN, within the joint limits, no step not Ok, no frame with crossed
+  // feet or hands; and its mean link error, over the links both map, within 1° of (or below)
+  // the hand-written mapping's on the same clip (measured: iCub +0.66°, every other robot at
+  // or below it).
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: no third-party robots to draft");
     return;
@@ -155,32 +159,54 @@ TEST_CASE("init-map: every draft runs unedited on a CMU clip", "[init_map][data]
   for (const Robot& r : sharedRobots()) {
     CAPTURE(r.file);
     const Model model = load(r);
-    const MappingFile file = draftFile(model);
-    std::vector<std::string> warnings;
-    const LinkMap map = resolveMapping(file, model, motion, nullptr, &warnings);
-    CHECK(warnings.empty());
-    std::vector<SoleRectangle> soles;
-    for (const MappingFile::Foot& foot : file.feet)
-      soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
-    MotionQuality quality(model, QualitySetup::from(model, map, soles));
-    long outside = 0, nonFinite = 0;
-    const RetargetingSummary summary = retargetMotion<LogMap>(
-        model, file, map, motion, 0.0,
-        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
-          quality.add(f.time, base, s, f);
-          nonFinite += !s.allFinite() || !base.p.allFinite() || !base.R.allFinite();
-          for (int i = 0; i < model.variableCount(); ++i)
-            outside +=
-                s[i] < model.variable(i).limits.lower || s[i] > model.variable(i).limits.upper;
-        });
-    std::printf("02_01 onto %s with its draft: mean link error %.3f deg\n", model.name().c_str(),
-                summary.meanOverLinks() * 180.0 / kPi);
-    CHECK(summary.frames == long(motion.frames.size()));
-    CHECK(summary.notOk == 0);
-    CHECK(nonFinite == 0);
-    CHECK(outside == 0);
-    CHECK(quality.clip().feetCrossed == 0);
-    CHECK(quality.clip().handsCrossed == 0);
+    // Mean error per human segment over the clip, from one mapping.
+    const auto run = [&](const MappingFile& file, bool checks) {
+      std::vector<std::string> warnings;
+      const LinkMap map = resolveMapping(file, model, motion, nullptr, &warnings);
+      std::vector<SoleRectangle> soles;
+      for (const MappingFile::Foot& foot : file.feet)
+        soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
+      MotionQuality quality(model, QualitySetup::from(model, map, soles));
+      long outside = 0, nonFinite = 0;
+      const RetargetingSummary summary = retargetMotion<LogMap>(
+          model, file, map, motion, 0.0,
+          [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
+            quality.add(f.time, base, s, f);
+            nonFinite += !s.allFinite() || !base.p.allFinite() || !base.R.allFinite();
+            for (int i = 0; i < model.variableCount(); ++i)
+              outside +=
+                  s[i] < model.variable(i).limits.lower || s[i] > model.variable(i).limits.upper;
+          });
+      if (checks) {
+        CHECK(warnings.empty());
+        CHECK(summary.frames == long(motion.frames.size()));
+        CHECK(summary.notOk == 0);
+        CHECK(nonFinite == 0);
+        CHECK(outside == 0);
+        CHECK(quality.clip().feetCrossed == 0);
+        CHECK(quality.clip().handsCrossed == 0);
+      }
+      std::map<std::string, double> perSegment;
+      for (std::size_t i = 0; i < map.links.size(); ++i)
+        perSegment[map.segments[std::size_t(map.links[i].segment)]] = summary.meanError(int(i));
+      return perSegment;
+    };
+    const auto drafted = run(draftFile(model), true);
+    const auto written =
+        run(loadMapping((test::sourceDir() / "configs" / r.config).string()), false);
+    double draftSum = 0, handSum = 0;
+    int common = 0;
+    for (const auto& [segment, error] : drafted)
+      if (written.count(segment)) {
+        draftSum += error;
+        handSum += written.at(segment);
+        ++common;
+      }
+    REQUIRE(common > 0);
+    const double draft = draftSum / common * 180 / kPi, hand = handSum / common * 180 / kPi;
+    std::printf("02_01 onto %s: draft %.3f deg, hand-written %.3f deg over %d links\n",
+                model.name().c_str(), draft, hand, common);
+    CHECK(draft <= hand + 1.0);
   }
 }
 
