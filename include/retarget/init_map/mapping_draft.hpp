@@ -122,9 +122,9 @@ inline MappingDraft draftMapping(const Model& model) {
             : std::string("the body the ") + (arm ? "elbow" : "knee") + " '" + hinge +
                   "' hangs from");
     add(names[1], chain->lower,
-        chain->twist >= 0
+        chain->lowerAfterHinge
             ? "the last body above the wrist's joints, moved by '" +
-                  model.body(chain->twist).joint + "'"
+                  model.body(chain->lower).joint + "'"
             : std::string("moved by the ") + (arm ? "elbow" : "knee") +
                   (chain->hingeOneSided ? "" : " (its range is not one-sided: check)"));
     if (chain->end >= 0 && chain->end != chain->lower)

@@ -14,9 +14,9 @@
 // - the lower segment (ForeArm, LowerLeg) is the hinge's body, or, on an arm, the last body
 //   above the wrist's joints when there are joints between the elbow and the wrist (a forearm
 //   twist: its pronation is then the robot's too);
-// - the hand is the first body below that with several child bodies (a palm with fingers) or
-//   the end of the path; the foot is the last body of the ankle's joints (those within a tenth
-//   of the leg's length of the first joint below the knee), so toes stay off it.
+// - the hand is the first body below the elbow with several child bodies (a palm with
+//   fingers) or the end of the path; the foot is the last body of the ankle's joints (those within
+//   a tenth of the leg's length of the first joint below the knee), so toes stay off it.
 // The pelvis is the body the legs hang from, the chest (T8) the one the arms hang from, the
 // head the end of the head's chain or its first branch (the eyes).
 // Set-up code: allocates, never called per tick.
@@ -35,12 +35,12 @@ namespace retarget {
 /// segments. −1 where the limb has none (an arm without a wrist joint has no separate hand).
 struct LimbChain {
   Limb limb = Limb::Trunk;
-  std::vector<int> path;       // bodies, from the limb's first body down to its end
-  int upper = -1;              // UpperArm / UpperLeg
-  int lower = -1;              // ForeArm / LowerLeg
-  int end = -1;                // Hand / Foot
-  int hinge = -1;              // the elbow's or knee's body (its joint flexes the limb)
-  int twist = -1;              // the forearm's body when it lies below the elbow's (joints between)
+  std::vector<int> path;         // bodies, from the limb's first body down to its end
+  int upper = -1;                // UpperArm / UpperLeg
+  int lower = -1;                // ForeArm / LowerLeg
+  int end = -1;                  // Hand / Foot
+  int hinge = -1;                // the elbow's or knee's body (its joint flexes the limb)
+  bool lowerAfterHinge = false;  // the forearm lies below the elbow's body (joints between)
   int upperTwist = -1;         // a twist at the hinge that is the upper segment's (NAO's elbow yaw)
   bool hingeOneSided = false;  // the hinge's range lies (mostly) on one side of zero
   double length = 0.0;         // m: along the path, from its first joint to the far end
@@ -212,7 +212,7 @@ inline LimbChain findChain(const Model& model, const Data& zero, const Limbs& li
       --first;
     if (first > std::size_t(best) + 1) {
       chain.lower = chain.path[first - 1];
-      chain.twist = chain.lower;
+      chain.lowerAfterHinge = true;
     }
   }
   return chain;
