@@ -21,17 +21,21 @@ struct Robot {
   bool fixed = false;
 };
 
+/// The shared robots of test::sharedRobots() and the three MJCF models, each with the
+/// hand-written mapping of configs/ its draft is compared with.
 std::vector<Robot> sharedRobots() {
-  const auto r = test::sharedData() / "robots";
-  return {{(r / "icub/iCubGazeboV2_5.urdf").string(), "icub.yaml"},
-          {(r / "atlas/atlas_convex_hull.urdf").string(), "atlas.yaml"},
-          {(r / "nao/nao_V50.urdf").string(), "nao.yaml"},
-          {(r / "baxter/baxter.urdf").string(), "baxter.yaml", true},
-          {(r / "human/humanSubject01_66dof.urdf").string(), "human66.yaml"},
-          {(r / "human/humanSubject01_48dof.urdf").string(), "human48.yaml"},
-          {(r / "mjcf/apptronik_apollo/apptronik_apollo.xml").string(), "apollo.yaml"},
-          {(r / "mjcf/berkeley_humanoid/berkeley_humanoid.xml").string(), "berkeley_humanoid.yaml"},
-          {(r / "mjcf/fourier_n1/n1.xml").string(), "fourier_n1.yaml"}};
+  const std::map<std::string, std::string> configs = {
+      {"icub", "icub.yaml"},     {"nao", "nao.yaml"},         {"atlas", "atlas.yaml"},
+      {"baxter", "baxter.yaml"}, {"human66", "human66.yaml"}, {"human48", "human48.yaml"}};
+  std::vector<Robot> out;
+  for (const test::RobotFile& r : test::sharedRobots())
+    out.push_back({r.path.string(), configs.at(r.name), r.base == Base::Fixed});
+  const auto mjcf = test::sharedData() / "robots/mjcf";
+  out.push_back({(mjcf / "apptronik_apollo/apptronik_apollo.xml").string(), "apollo.yaml"});
+  out.push_back(
+      {(mjcf / "berkeley_humanoid/berkeley_humanoid.xml").string(), "berkeley_humanoid.yaml"});
+  out.push_back({(mjcf / "fourier_n1/n1.xml").string(), "fourier_n1.yaml"});
+  return out;
 }
 
 Model load(const Robot& r) {

@@ -6,8 +6,8 @@
 
 #include <string>
 
-#include "retarget/model/build_model.hpp"
 #include "retarget/kinematics/limbs.hpp"
+#include "retarget/model/build_model.hpp"
 #include "retarget/model/load_robot.hpp"
 #include "retarget/model/urdf.hpp"
 #include "support.hpp"
@@ -26,7 +26,7 @@ ModelDescription smallRobot() {
   Inertial unit;
   unit.mass = 1.0;
   unit.inertia = Matrix3::Identity() * 0.01;
-  d.links = {{"base", unit}, {"l1", unit}, {"tip", unit}, {"l2", unit}};
+  d.links = {{"base", unit, {}}, {"l1", unit, {}}, {"tip", unit, {}}, {"l2", unit, {}}};
   JointDescription a;
   a.name = "a";
   a.type = JointType::Revolute;
@@ -107,7 +107,7 @@ TEST_CASE("invalid trees are rejected with the culprit named", "[model]") {
   CHECK_THAT(errorOf(d), Contains("'tip'") && Contains("two joints"));
 
   d = smallRobot();
-  d.links.push_back({"orphan", {}});
+  d.links.push_back({"orphan", {}, {}});
   CHECK_THAT(errorOf(d), Contains("2 root links") && Contains("'orphan'"));
 
   d = smallRobot();

@@ -119,10 +119,7 @@ inline LimbChain findChain(const Model& model, const Data& zero, const Limbs& li
     const Vector3 distal = chain.farPoint - zero.oMb[std::size_t(b)].p;
     if (distal.norm() < 1e-6 || std::abs(zero.axis[std::size_t(b)].dot(distal.normalized())) > 0.5)
       continue;
-    const JointLimits& l = model.variable(model.body(b).variable).limits;
-    const bool oneSided =
-        std::isfinite(l.lower) && std::isfinite(l.upper) && l.upper - l.lower > 0.5 &&
-        (std::abs(l.upper) >= 3 * std::abs(l.lower) || std::abs(l.lower) >= 3 * std::abs(l.upper));
+    const bool oneSided = oneSidedRange(model.variable(model.body(b).variable).limits);
     // Ties (a ball joint's three axes at one point) go to the axis a person's hinge has: across
     // the limb and the forward direction, so that it folds the limb forward or backward.
     const Vector3 across = distal.cross(limbs.forward);

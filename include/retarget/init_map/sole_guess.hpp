@@ -94,8 +94,6 @@ inline std::vector<Vector3> shapePoints(const CollisionShape& shape) {
 struct ShapeSole {
   double length = 0, width = 0;
   Vector3 offset = Vector3::Zero();
-  double x() const { return length; }
-  double y() const { return width; }
 };
 
 /// The foot's sole from its collision shapes: the points within 3 mm of their lowest, their
@@ -186,8 +184,8 @@ inline SoleGuess guessSole(const Model& model, const LimbChain& leg, const Eigen
       sole.offset = Vector3(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), 0.0);
     } else if (const auto shapes = detail::soleFromShapes(model, data, foot, ref)) {
       sole.source = SoleGuess::Source::Collision;
-      sole.length = shapes->x();
-      sole.width = shapes->y();
+      sole.length = shapes->length;
+      sole.width = shapes->width;
       sole.offset = shapes->offset;
     } else {
       sole.source = SoleGuess::Source::LevelFrame;
@@ -204,8 +202,8 @@ inline SoleGuess guessSole(const Model& model, const LimbChain& leg, const Eigen
   if (footPose.R(2, 2) > std::cos(10 * kPi / 180))
     if (const auto shapes = detail::soleFromShapes(model, data, foot, footPose)) {
       sole.source = SoleGuess::Source::Collision;
-      sole.length = shapes->x();
-      sole.width = shapes->y();
+      sole.length = shapes->length;
+      sole.width = shapes->width;
       sole.offset = shapes->offset;
       return sole;
     }

@@ -45,6 +45,13 @@ struct Limbs {
   bool forwardFromKnees = false;       // false: no knee to tell, +x assumed
 };
 
+/// A range that bends one way from zero (a knee, an elbow): finite, wider than 0.5 rad, and at
+/// least three times as far on one side as on the other.
+inline bool oneSidedRange(const JointLimits& l) {
+  return std::isfinite(l.lower) && std::isfinite(l.upper) && l.upper - l.lower > 0.5 &&
+         (std::abs(l.upper) >= 3 * std::abs(l.lower) || std::abs(l.lower) >= 3 * std::abs(l.upper));
+}
+
 inline Limbs findLimbs(const Model& model) {
   Data data(model);
   forwardKinematics(model, data, Pose::identity(), Eigen::VectorXd::Zero(model.variableCount()));
@@ -85,11 +92,7 @@ inline Limbs findLimbs(const Model& model) {
     for (const int b : path) {
       const int v = model.body(b).variable;
       if (v < 0) continue;
-      const JointLimits& l = model.variable(v).limits;
-      const bool oneSided = std::isfinite(l.lower) && std::isfinite(l.upper) &&
-                            l.upper - l.lower > 0.5 &&
-                            (std::abs(l.upper) >= 3 * std::abs(l.lower) ||
-                             std::abs(l.lower) >= 3 * std::abs(l.upper));
+      const bool oneSided = oneSidedRange(model.variable(v).limits);
       const double mid = 0.5 * (topZ + endZ);
       if (oneSided && (knee < 0 || std::abs(data.oMb[std::size_t(b)].p.z() - mid) <
                                        std::abs(data.oMb[std::size_t(knee)].p.z() - mid)))
