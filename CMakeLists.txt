@@ -56,7 +56,7 @@ if(RETARGET_BUILD_TOOLS)
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_report.cmake
     DEPENDS ${report_assets} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_report.cmake
     COMMENT "Embedding the report page")
-  add_executable(retarget_cli tools/retarget.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.hpp)
+  add_executable(retarget_cli tools/retarget.cpp tools/live.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.hpp)
   target_include_directories(retarget_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
   set_target_properties(retarget_cli PROPERTIES OUTPUT_NAME retarget)
   target_link_libraries(retarget_cli PRIVATE retarget_urdf retarget_io retarget_warnings)

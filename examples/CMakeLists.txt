@@ -7,3 +7,6 @@ target_link_libraries(retarget_generate_models PRIVATE retarget::retarget retarg
 
 add_executable(retarget_host_loop host_loop.cpp)
 target_link_libraries(retarget_host_loop PRIVATE retarget::retarget retarget_warnings)
+
+add_executable(retarget_joint_listener joint_listener.cpp)
+target_link_libraries(retarget_joint_listener PRIVATE retarget::retarget retarget_warnings)

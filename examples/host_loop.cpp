@@ -1,20 +1,32 @@
 // A host controller's loop, at 200 Hz: the few lines a controller needs to retarget a person
 // onto its robot every tick. The robot is the project's generated humanoid and the person a
 // procedural motion on the generated human model, so that this runs with nothing else; a real
-// host loads its URDF (retarget::loadUrdf) and reads its suit instead.
-//   retarget_host_loop [seconds]
+// host loads its URDF (retarget::loadUrdf). With --listen, the person is an MVN stream (an Xsens
+// suit, or `retarget replay take.mvnx --to 127.0.0.1:9763`): its first sample calibrates (the
+// person stands in the N-pose), then every tick takes the newest sample, in real time.
+//   retarget_host_loop [seconds] [--listen [ADDR:]PORT]
 
+#include <retarget/live/mvn_receiver.hpp>
 #include <retarget/retarget.hpp>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
+#include <thread>
 
 using namespace retarget;
 
 int main(int argc, char** argv) {
-  const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
+  double seconds = 10.0;
+  std::optional<MvnReceiver> suit;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--listen" && i + 1 < argc)
+      suit.emplace(UdpEndpoint::parse(argv[++i], "--listen"));
+    else
+      seconds = std::atof(argv[i]);
+  }
 
   // --- set-up (may allocate, may throw) ------------------------------------------------------
   const Model robot = buildModel(humanoidDescription(), Base::Floating);
@@ -43,10 +55,16 @@ int main(int argc, char** argv) {
   }
   // Calibration: the person in the N-pose and the robot at zero both stand with the arms along
   // the body, facing +x; Hi_R_Ri = (I_R_Hi)ᵀ · I_R_Ri for every link.
-  calibrateLinkMap(map, robot, Pose{}, Eigen::VectorXd::Zero(robot.variableCount()),
-                   person.calibrationFrame());
-  HumanFrame frame;
-  person.frame(0.0, frame);
+  HumanFrame frame(int(map.segments.size()));
+  if (suit) {  // the stream's first sample: the person standing in the N-pose
+    std::printf("waiting for an MVN stream on port %u\n", unsigned(suit->port()));
+    while (!suit->latest(frame)) suit->poll(std::chrono::milliseconds(100));
+    calibrateLinkMap(map, robot, Pose{}, Eigen::VectorXd::Zero(robot.variableCount()), frame);
+  } else {
+    calibrateLinkMap(map, robot, Pose{}, Eigen::VectorXd::Zero(robot.variableCount()),
+                     person.calibrationFrame());
+    person.frame(0.0, frame);
+  }
 
   DefaultRetargeter retargeter(robot, map);
   retargeter.initialize(frame);  // heading aligned, first frame solved to convergence
@@ -59,8 +77,15 @@ int main(int argc, char** argv) {
   const int ticks = static_cast<int>(seconds / dt);
   double worstStep = 0, totalStep = 0;
   int ticksNotOk = 0;
+  const auto begin = std::chrono::steady_clock::now();
   for (int tick = 1; tick <= ticks; ++tick) {
-    person.frame(tick * dt, frame);  // suit.read(frame)
+    if (suit) {  // in real time: the newest sample at each tick
+      std::this_thread::sleep_until(begin + std::chrono::microseconds(long(tick * dt * 1e6)));
+      suit->poll();
+      suit->latest(frame);
+    } else {
+      person.frame(tick * dt, frame);
+    }
     const auto start = std::chrono::steady_clock::now();
     retargeter.setTargets(frame);
     const Status status = retargeter.step(dt);
@@ -86,5 +111,10 @@ int main(int argc, char** argv) {
   }
   std::printf("%d ticks: step mean %.1f us, worst %.1f us (budget at 200 Hz: 5000 us)\n", ticks,
               totalStep / ticks, worstStep);
+  if (suit) {
+    const MvnReceiverStatistics s = suit->statistics();
+    std::printf("stream: %ld datagrams, %ld samples, %ld lost, %ld late\n", s.received,
+                s.character.samples, s.character.lost, s.character.late);
+  }
   return ticksNotOk == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

@@ -7,7 +7,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
                       "-DCMAKE_CXX_COMPILER=clang++")
 endif()
 
-foreach(target urdf mjcf mvnx bvh mapping)
+foreach(target urdf mjcf mvnx bvh mapping mvn_stream)
   add_executable(retarget_fuzz_${target} fuzz_${target}.cpp)
   target_compile_options(retarget_fuzz_${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(retarget_fuzz_${target} PRIVATE -fsanitize=fuzzer)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Bounded fuzzing of every parser (URDF, MJCF, MVNX, BVH, mapping files) with libFuzzer, in the
+# Bounded fuzzing of every parser (URDF, MJCF, MVNX, BVH, mapping files, the MVN stream) with libFuzzer, in the
 # sanitizer build (build-sanitize/, made by scripts/sanitize.sh). Fails on any crash, hang,
 # leak, sanitizer report or unexpected exception; the input that did it is kept in
 # build-sanitize/fuzz/findings/ and named in the output. The targets run side by side, as many
@@ -14,13 +14,14 @@ build="$root/build-sanitize"
 [ -x "$build/fuzz/retarget_fuzz_bvh" ] || { echo "fuzz: build first (scripts/sanitize.sh)" >&2; exit 2; }
 corpus="$build/fuzz/corpus"
 findings="$build/fuzz/findings"
-mkdir -p "$corpus"/{urdf,mjcf,mvnx,bvh,mapping} "$findings"
+mkdir -p "$corpus"/{urdf,mjcf,mvnx,bvh,mapping,mvn_stream} "$findings"
 cp "$root"/models/*.urdf "$corpus/urdf/"
 cp "$root"/configs/*.yaml "$corpus/mapping/"
 cp "$root"/fuzz/seeds/mjcf/* "$corpus/mjcf/"
 cp "$root"/fuzz/seeds/mvnx/* "$corpus/mvnx/"
 cp "$root"/fuzz/seeds/bvh/* "$corpus/bvh/"
-declare -A dictionary=([urdf]=xml [mjcf]=mjcf [mvnx]=xml [bvh]=bvh [mapping]=yaml)
+cp "$root"/fuzz/seeds/mvn_stream/* "$corpus/mvn_stream/"
+declare -A dictionary=([urdf]=xml [mjcf]=mjcf [mvnx]=xml [bvh]=bvh [mapping]=yaml [mvn_stream]=mvn_stream)
 # One target; its verdict goes to $build/fuzz/<target>.verdict, printed in order at the end.
 fuzz_one() {
   local target=$1 log="$build/fuzz/$1.log" runs
@@ -41,7 +42,7 @@ fuzz_one() {
   fi
 }
 # Each target still gets SECONDS of one core.
-targets=(urdf mjcf mvnx bvh mapping)
+targets=(urdf mjcf mvnx bvh mapping mvn_stream)
 parallel=$(nproc)
 status=0
 for ((first = 0; first < ${#targets[@]}; first += parallel)); do

@@ -30,6 +30,7 @@ add_executable(retarget_tests
   test_mjcf.cpp
   test_skeletons.cpp
   test_init_map.cpp
+  test_live.cpp
   allocation_counter.cpp)
 target_link_libraries(retarget_tests PRIVATE retarget::urdf retarget::io retarget_warnings Catch2::Catch2
   rapidcheck rapidcheck_catch ${KDL_PARSER_LIBRARY} ${OROCOS_KDL_LIBRARY} ${MUJOCO_LIBRARY})
@@ -145,6 +146,18 @@ if(TARGET retarget_cli)
       --out ${CMAKE_CURRENT_BINARY_DIR}/baxter_13_26_converged.csv --converge)
     set_tests_properties(cli.converge PROPERTIES PASS_REGULAR_EXPRESSION
       "converge: every frame solved to convergence.*joint velocity limits: exceeded between [1-9][0-9]* of 3028 frames")
+  endif()
+  if(EXISTS ${RETARGET_SHARED_DATA}/motions/mvnx/test_mocap.mvnx AND TARGET retarget_joint_listener)
+    add_test(NAME cli.stream_replay COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stream.sh
+      $<TARGET_FILE:retarget_cli> $<TARGET_FILE:retarget_joint_listener> ${RETARGET_SHARED_DATA}/robots/icub/iCubGazeboV2_5.urdf
+      ${PROJECT_SOURCE_DIR}/configs/icub.yaml ${RETARGET_SHARED_DATA}/motions/mvnx/test_mocap.mvnx
+      ${CMAKE_CURRENT_BINARY_DIR} 39763)
+    set_tests_properties(cli.stream_replay PROPERTIES TIMEOUT 300)
+    add_test(NAME example.host_loop_stream COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/host_loop_stream.sh
+      $<TARGET_FILE:retarget_cli> $<TARGET_FILE:retarget_host_loop>
+      ${RETARGET_SHARED_DATA}/motions/mvnx/test_mocap.mvnx 39765)
+    set_tests_properties(example.host_loop_stream PROPERTIES TIMEOUT 120
+      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   endif()
   add_test(NAME cli.deterministic COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:retarget_cli>
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_deterministic.cmake)

@@ -154,40 +154,45 @@ struct OfflineLimbs {
     const auto link = [&](const std::string& segment) { return map.linkFollowing(segment); };
     const MappedLink *hipL = link("LeftUpperLeg"), *hipR = link("RightUpperLeg");
     if (!hipL || !hipR) return;
-    std::array<std::array<int, 2>, LimbOrder::kMaxPairs> segments{};
+    hips_ = {hipL->segment, hipR->segment};
     order = LimbOrder(model, hipL->robotLink, hipR->robotLink);
     for (const std::string end : {"Hand", "Foot"}) {
       const MappedLink *l = link("Left" + end), *r = link("Right" + end);
       if (!l || !r) continue;
       const int pair = order.addPair(model, l->robotLink, r->robotLink);
-      segments[static_cast<std::size_t>(pair)] = {l->segment, r->segment};
+      segments_[static_cast<std::size_t>(pair)] = {l->segment, r->segment};
       if (end == "Foot") feetPair = pair;
     }
-    // The person's sides per frame (none known without positions), then the time to the next
-    // frame where they are on their sides.
+    // The time from each frame to the next frame where the person's ends are on their sides.
     constexpr double never = std::numeric_limits<double>::infinity();
-    std::vector<std::array<bool, LimbOrder::kMaxPairs>> ordered(motion.frames.size());
-    for (std::size_t k = 0; k < motion.frames.size(); ++k) {
-      const std::vector<Vector3>& at = motion.frames[k].positions;
-      const auto has = [&](int segment) { return segment < static_cast<int>(at.size()); };
-      if (!has(hipL->segment) || !has(hipR->segment)) continue;
-      Vector3 lateral = at[std::size_t(hipL->segment)] - at[std::size_t(hipR->segment)];
-      lateral.z() = 0.0;
-      for (int i = 0; i < order.pairCount(); ++i) {
-        const auto& pair = segments[std::size_t(i)];
-        if (has(pair[0]) && has(pair[1]))
-          ordered[k][std::size_t(i)] =
-              (at[std::size_t(pair[0])] - at[std::size_t(pair[1])]).dot(lateral) >= 0.0;
-      }
-    }
     untilOrdered.assign(motion.frames.size(), {never, never});
     for (int i = 0; i < order.pairCount(); ++i) {
       double next = never;  // time of the next frame that is ordered
       for (std::size_t k = motion.frames.size(); k-- > 0;) {
-        if (ordered[k][std::size_t(i)]) next = motion.frames[k].time;
+        if (personOrdered(motion.frames[k], i)) next = motion.frames[k].time;
         untilOrdered[k][std::size_t(i)] = next - motion.frames[k].time;
       }
     }
+  }
+
+  /// Whether the person's ends of a pair are on their sides along the person's hips in `frame`
+  /// (not known without positions: false).
+  bool personOrdered(const HumanFrame& frame, int pair) const {
+    const std::vector<Vector3>& at = frame.positions;
+    const auto has = [&](int segment) { return segment < static_cast<int>(at.size()); };
+    const auto& ends = segments_[std::size_t(pair)];
+    if (!has(hips_[0]) || !has(hips_[1]) || !has(ends[0]) || !has(ends[1])) return false;
+    Vector3 lateral = at[std::size_t(hips_[0])] - at[std::size_t(hips_[1])];
+    lateral.z() = 0.0;
+    return (at[std::size_t(ends[0])] - at[std::size_t(ends[1])]).dot(lateral) >= 0.0;
+  }
+
+  /// A live frame's order (no look-ahead, `retarget stream`): a pair is ordered where the
+  /// person's ends are on their sides now.
+  template <class R>
+  void applyNow(R& rt, const HumanFrame& frame) const {
+    LimbOrder& o = rt.template constraint<LimbOrder>();
+    for (int i = 0; i < o.pairCount(); ++i) o.setOrdered(i, personOrdered(frame, i));
   }
 
   /// Frame k's order on the retargeter's LimbOrder: a pair is ordered from kPreview before the
@@ -205,6 +210,10 @@ struct OfflineLimbs {
       o.setOrdered(i, untilOrdered[k][std::size_t(i)] <= lead && !(i == feetPair && feetHeld));
     }
   }
+
+ private:
+  std::array<int, 2> hips_{};  // the person's hip segments (left, right)
+  std::array<std::array<int, 2>, LimbOrder::kMaxPairs> segments_{};  // each pair's ends'
 };
 
 /// Whether two feet or more are down, and every one of them: held flat where it stands.
