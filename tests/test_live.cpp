@@ -302,9 +302,12 @@ TEST_CASE("MVN stream: a restarted sender, characters apart, meta data", "[live]
     for (const Datagram& g : a[k]) feed(decoder, g);
     for (const Datagram& g : b[k]) feed(decoder, g);
   }
-  // The sender restarts: character 0's counter back to 0.
+  // The sender restarts: character 0's counter back to 0 (thousands behind), character 3's
+  // (60 behind: a restart by its time code, a second behind).
   const auto restarted = datagramsOf(m, true, 1472, 0, 0);
   for (const auto& sample : restarted)
+    for (const Datagram& g : sample) REQUIRE(feed(decoder, g) != MvnFeed::Late);
+  for (const auto& sample : b)
     for (const Datagram& g : sample) REQUIRE(feed(decoder, g) != MvnFeed::Late);
   REQUIRE(decoder.characterCount() == 2);
   CHECK(decoder.name(3) == "Operator 1");
@@ -312,7 +315,9 @@ TEST_CASE("MVN stream: a restarted sender, characters apart, meta data", "[live]
   CHECK(decoder.statistics(0).restarts == 1);
   CHECK(decoder.statistics(0).lost == 0);
   CHECK(decoder.statistics(0).late == 0);
-  CHECK(decoder.statistics(3).samples == long(b.size()));  // the first when the second began
+  CHECK(decoder.statistics(3).samples == 2 * long(b.size()));
+  CHECK(decoder.statistics(3).restarts == 1);
+  CHECK(decoder.statistics(3).late == 0);
   CHECK(decoder.sampleCounter(0) == restarted.size() - 1);
 }
 

@@ -110,9 +110,11 @@ struct MvnStreamOptions {
   double positionScale = 1.0;
   int maxCharacters = 4;              // characters tracked at once; datagrams of more are ignored
   double quaternionTolerance = 1e-3;  // | |q| − 1 | beyond this: the datagram is malformed
-  // A sample counter this far behind the newest is a sender that restarted (a new take, MVN
-  // restarted), not a late datagram.
-  std::uint32_t restartWindow = 1000;
+  // A sample counter this far behind the newest, or a time code this far (ms) behind, is a
+  // sender that restarted (a new take, MVN or a replay restarted), not a late datagram: on a
+  // network a datagram overtaken by a few others is late by a few milliseconds.
+  std::uint32_t restartWindow = 64;
+  std::uint32_t restartMilliseconds = 500;
   // Samples in a row without a part the stream carried (type 02 or 22) before the decoder
   // stops waiting for that part.
   int missingPartLimit = 8;
@@ -280,7 +282,7 @@ class MvnStreamDecoder {
     HumanFrame frame{kMvnBodySegments};     // the newest published
     HumanFrame previous{kMvnBodySegments};  // the one before
     bool published = false;
-    std::uint32_t newest = 0;  // its sample counter
+    std::uint32_t newest = 0, newestTimeCode = 0;  // its sample counter and time code
     // The stream's period: time code and counter of the first sample since a (re)start.
     std::uint32_t firstSample = 0, firstTimeCode = 0;
     std::array<bool, 2> expects{};  // the parts the stream carries
@@ -345,14 +347,14 @@ class MvnStreamDecoder {
     Pending& p = c.pending;
     bool publishedOlder = false;
     if (p.active && h.sample != p.sample) {
-      if (isOlder(c, h.sample, p.sample)) {
+      if (isOlder(c, h, p.sample)) {
         ++c.stats.late;
         return MvnFeed::Late;
       }
       publishedOlder = publishPending(c);  // a newer sample begins: the waiting one as it is
     }
     if (!p.active) {
-      if (c.published && !isRestart(c, h.sample) && !isNewer(h.sample, c.newest)) {
+      if (c.published && !isRestart(c, h.sample, h.timeCode) && !isNewer(h.sample, c.newest)) {
         ++c.stats.late;
         return MvnFeed::Late;
       }
@@ -381,11 +383,14 @@ class MvnStreamDecoder {
   static bool isNewer(std::uint32_t a, std::uint32_t b) {
     return a != b && std::uint32_t(a - b) < 0x80000000u;
   }
-  bool isRestart(const Character& c, std::uint32_t sample) const {
-    return std::uint32_t(c.newest - sample) > options_.restartWindow && !isNewer(sample, c.newest);
+  bool isRestart(const Character& c, std::uint32_t sample, std::uint32_t timeCode) const {
+    if (isNewer(sample, c.newest)) return false;
+    const double behind = double(c.newestTimeCode) - double(timeCode);
+    return std::uint32_t(c.newest - sample) > options_.restartWindow ||
+           behind > double(options_.restartMilliseconds);
   }
-  bool isOlder(const Character& c, std::uint32_t sample, std::uint32_t pending) const {
-    return isNewer(pending, sample) && !isRestart(c, sample);
+  bool isOlder(const Character& c, const MvnHeader& h, std::uint32_t pending) const {
+    return isNewer(pending, h.sample) && !isRestart(c, h.sample, h.timeCode);
   }
 
   void begin(Character& c, const MvnHeader& h) {
@@ -433,7 +438,7 @@ class MvnStreamDecoder {
     Pending& p = c.pending;
     p.active = false;
     if (p.oriented != kAllSegments) return false;
-    const bool restart = c.published && isRestart(c, p.sample);
+    const bool restart = c.published && isRestart(c, p.sample, p.timeCode);
     if (restart) ++c.stats.restarts;
     if (c.published && !restart) c.stats.lost += long(std::uint32_t(p.sample - c.newest) - 1);
     if (!c.published || restart) {
@@ -472,6 +477,7 @@ class MvnStreamDecoder {
     }
     f.time = p.timeCode / 1000.0;
     c.newest = p.sample;
+    c.newestTimeCode = p.timeCode;
     c.published = true;
     ++c.stats.samples;
     lastCharacter_ = c.id;
