@@ -27,6 +27,14 @@ grep -q " 0 lost, 0 late" stream.log || { echo "datagrams lost on loopback: not 
 "$cli" run --robot "$robot" --map "$map" --motion stream_sent.mvnx --out run.csv > /dev/null
 cmp stream.csv run.csv
 echo "stream and run: $(wc -l < run.csv) lines, identical"
+# Against `run` on the original file, whose values a float does not carry: the joints within
+# 3e-7 rad (7.7e-8 measured on iCub and test_mocap).
+"$cli" run --robot "$robot" --map "$map" --motion "$motion" --out original.csv > /dev/null
+awk -F, 'NR == FNR { if (FNR > 1) for (j = 2; j <= NF; ++j) a[FNR, j] = $j; next }
+         FNR > 1 { for (j = 2; j <= NF; ++j) { d = $j - a[FNR, j]; if (d < 0) d = -d;
+                                                if (d > m) m = d } }
+         END { printf "stream against run on the original file: %.3g rad at most\n", m;
+               exit !(m < 3e-7) }' stream.csv original.csv
 wait $listener_pid || { cat listener.log; exit 1; }
 cat listener.log
 # One datagram per sample, then the held posture while the stream is silent, none missing.

@@ -257,7 +257,8 @@ int stream(const StreamOptions& o) {
   refs.positions.resize(n);
   refs.velocities.resize(n);
   std::vector<std::uint8_t> datagram(jointDatagramSize(n, model.floatingBase()));
-  std::vector<double> latencies;
+  std::vector<double> latencies, recent(512);  // all, for the summary; the last, for the status
+  std::size_t recentCount = 0;
 
   const auto emit = [&](double t, std::uint8_t flags, Status status) {
     if (!sender) return;
@@ -272,12 +273,16 @@ int stream(const StreamOptions& o) {
     sender->sendTo(destination, datagram.data(), size);
     ++refs.sequence;
   };
-  const auto record = [&](double t, const HumanFrame& frame, Status status, double micros) {
+  // What goes out (the CSV, the datagram): the joints clamped to the model's limits.
+  const auto clampWritten = [&] {
     for (int v = 0; v < n; ++v) {
       const JointLimits& l = model.variable(v).limits;
       written[v] = std::min(std::max(rt.jointPositions()[v], l.lower), l.upper);
-      sum.limitContacts[std::size_t(v)] += l.touches(written[v]);
     }
+  };
+  const auto record = [&](double t, const HumanFrame& frame, Status status, double micros) {
+    for (int v = 0; v < n; ++v)
+      sum.limitContacts[std::size_t(v)] += model.variable(v).limits.touches(written[v]);
     const Eigen::VectorXd& errors = rt.trackingErrors();
     for (int i = 0; i < errors.size(); ++i) {
       sum.errorSum[std::size_t(i)] += errors[i];
@@ -351,8 +356,9 @@ int stream(const StreamOptions& o) {
       recovery.emplace(rt);
       started = true;
       startedAt = arrived;
-      record(0.0, frame, Status::Ok, 0.0);
+      clampWritten();
       emit(0.0, 0, Status::Ok);
+      record(0.0, frame, Status::Ok, 0.0);
       continue;
     }
     double t = 0, dt = 0;
@@ -380,14 +386,17 @@ int stream(const StreamOptions& o) {
       const double micros = std::chrono::duration<double, std::micro>(Clock::now() - begin).count();
       jumps += recovery->jumped();
       recoveries += recovery->jumped() && recovery->recovering();
-      record(t, frame, status, micros);
       std::uint8_t flags = 0;
       if (recovery->jumped()) flags |= JointDatagramFlag::Jumped;
       if (recovery->recovering()) flags |= JointDatagramFlag::Recovering;
       if (!fresh) flags |= JointDatagramFlag::Held;
+      clampWritten();
       emit(t, flags, status);
-      latencies.push_back(
-          std::chrono::duration<double, std::micro>(Clock::now() - arrived).count());
+      const double latency =
+          std::chrono::duration<double, std::micro>(Clock::now() - arrived).count();
+      latencies.push_back(latency);
+      recent[recentCount++ % recent.size()] = latency;
+      record(t, frame, status, micros);
       const Eigen::VectorXd& e = rt.trackingErrors();
       Eigen::Index w = 0;
       worst = e.size() ? e.maxCoeff(&w) * kDeg : 0.0;
@@ -398,15 +407,18 @@ int stream(const StreamOptions& o) {
       const MvnReceiverStatistics s = suit.statistics();
       const double span = seconds(arrived - startedAt);
       const long expected = s.character.samples + s.character.lost;
-      std::fprintf(stderr,
-                   "%s  %6.1f s  %5.1f Hz  latency %4.0f us  lost %ld (%.1f %%) late %ld  "
-                   "worst link %5.1f deg (%s)%s%s",
-                   terminal ? "\r" : "", span, span > 0 ? double(sum.frames) / span : 0.0,
-                   percentile(latencies, 0.5), s.character.lost,
-                   expected ? 100.0 * double(s.character.lost) / double(expected) : 0.0,
-                   s.character.late, worst, worstLink.c_str(),
-                   seconds(arrived - lastSample) > kHoldAfter ? "  silent: holding" : "",
-                   terminal ? "   " : "\n");
+      std::fprintf(
+          stderr,
+          "%s  %6.1f s  %5.1f Hz  latency %4.0f us  lost %ld (%.1f %%) late %ld  "
+          "worst link %5.1f deg (%s)%s%s",
+          terminal ? "\r" : "", span, span > 0 ? double(sum.frames) / span : 0.0,
+          percentile({recent.begin(),
+                      recent.begin() + std::ptrdiff_t(std::min(recentCount, recent.size()))},
+                     0.5),
+          s.character.lost, expected ? 100.0 * double(s.character.lost) / double(expected) : 0.0,
+          s.character.late, worst, worstLink.c_str(),
+          seconds(arrived - lastSample) > kHoldAfter ? "  silent: holding" : "",
+          terminal ? "   " : "\n");
     }
   }
   if (terminal) std::fprintf(stderr, "\n");
