@@ -483,3 +483,53 @@ TEST_CASE("Stream clock: the file's intervals, one period over a gap or a restar
   CHECK(clock.gaps() == 2);
   CHECK(clock.dt() == Approx(0.017).margin(1e-12));
 }
+
+TEST_CASE("MVN stream: a changed segment count publishes nothing until the body is whole",
+          "[live]") {
+  // A sender that streams 22 of the 23 body segments (the last, LeftToe, cut from every
+  // datagram: item count and payload size patched as such a sender would write them): no
+  // sample is whole, none is published and each counts as lost once whole samples come again.
+  const Motion m = floatMotion(0.5, 60.0);
+  const auto samples = datagramsOf(m, true);
+  const auto cut = [](Datagram g) {
+    const std::size_t item = g[5] == '2' && g[4] == '0' ? kMvnPoseItemSize : kMvnAngularItemSize;
+    g.resize(g.size() - item);
+    g[11] = std::uint8_t(g[11] - 1);
+    const std::size_t payload = g.size() - kMvnHeaderSize;
+    g[22] = std::uint8_t(payload >> 8);
+    g[23] = std::uint8_t(payload & 0xff);
+    return g;
+  };
+  MvnStreamDecoder decoder;
+  for (std::size_t k = 0; k < 2; ++k)  // two whole samples: the stream is known
+    for (const Datagram& g : samples[k]) feed(decoder, g);
+  REQUIRE(decoder.statistics(0).samples == 2);
+  for (std::size_t k = 2; k < 12; ++k)
+    for (const Datagram& g : samples[k]) REQUIRE(feed(decoder, cut(g)) != MvnFeed::Frame);
+  CHECK(decoder.statistics(0).samples == 2);
+  for (std::size_t k = 12; k < samples.size(); ++k)
+    for (const Datagram& g : samples[k]) feed(decoder, g);
+  CHECK(decoder.statistics(0).samples == long(samples.size()) - 10);
+  CHECK(decoder.statistics(0).lost == 10);
+  CHECK(decoder.malformed() == 0);
+}
+
+TEST_CASE("MVN receiver: a burst of samples comes out in order", "[live]") {
+  // 30 samples sent before the receiver reads any (a host that stalled for half a second):
+  // next() hands every one over, in order, with its own time.
+  MvnReceiver suit(UdpEndpoint::parse("127.0.0.1:0", "test"));
+  const sockaddr_in to = UdpEndpoint{"127.0.0.1", suit.port()}.address(false);
+  UdpSocket sender;
+  const Motion m = floatMotion(0.5, 60.0);
+  const auto samples = datagramsOf(m, true);
+  for (const auto& sample : samples)
+    for (const Datagram& g : sample) REQUIRE(sender.sendTo(to, g.data(), g.size()));
+  suit.poll(std::chrono::milliseconds(200));
+  HumanFrame frame(kMvnBodySegments);
+  std::vector<double> times;
+  while (suit.next(frame)) times.push_back(frame.time);
+  REQUIRE(times.size() == samples.size());
+  for (std::size_t k = 0; k < times.size(); ++k)
+    CHECK(times[k] == std::llround(m.frames[k].time * 1000) / 1000.0);
+  CHECK(suit.overruns() == 0);
+}
