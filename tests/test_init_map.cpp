@@ -1,6 +1,9 @@
 // Drafted mappings (retarget init-map): the draft agrees with what was written by hand where
 // the hand-written mapping is known right, and runs unedited on every robot.
 #include <catch2/catch.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -314,4 +317,68 @@ TEST_CASE("init-map: a sole from the foot's collision shapes", "[init_map]") {
     CHECK(sole.width == Approx(c.width).margin(1e-3));
     if (c.source == SoleGuess::Source::Collision) CHECK((sole.offset - c.centre).norm() < 1e-3);
   }
+}
+
+TEST_CASE("init-map: a sole from a foot's collision mesh (STL, OBJ)", "[init_map][model]") {
+  // Guards the mesh path: a binary STL in millimetres found through `package://` (scale 0.001)
+  // and an ASCII OBJ beside the URDF give the sole of the box they are the corners of, as the
+  // box primitive does in the test above (0.2 x 0.1 centred at (0.05, 0, -0.08)); a mesh whose
+  // file is absent is left out (the draft falls back to proportion).
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / "retarget_mesh_test";
+  fs::remove_all(root);
+  fs::create_directories(root / "feet_pkg/meshes");
+  fs::create_directories(root / "feet_pkg/urdf");
+  std::vector<Vector3> corners;  // the box 0.2 x 0.1 x 0.04 at (0.05, 0, -0.06), in metres
+  for (int i = 0; i < 8; ++i)
+    corners.push_back(Vector3(0.05, 0, -0.06) + Vector3((i & 1 ? 0.1 : -0.1),
+                                                        (i & 2 ? 0.05 : -0.05),
+                                                        (i & 4 ? 0.02 : -0.02)));
+  {
+    std::ofstream stl(root / "feet_pkg/meshes/foot.stl", std::ios::binary);
+    const std::string header(80, ' ');
+    stl.write(header.data(), 80);
+    const std::uint32_t triangles = 4;  // 12 vertices, each corner at least once
+    stl.write(reinterpret_cast<const char*>(&triangles), 4);
+    for (std::uint32_t t = 0; t < triangles; ++t) {
+      const float normal[3] = {0, 0, 1};
+      stl.write(reinterpret_cast<const char*>(normal), 12);
+      for (int v = 0; v < 3; ++v) {
+        const Vector3 c = 1000.0 * corners[(3 * t + std::uint32_t(v)) % 8];  // millimetres
+        const float xyz[3] = {float(c.x()), float(c.y()), float(c.z())};
+        stl.write(reinterpret_cast<const char*>(xyz), 12);
+      }
+      const std::uint16_t attribute = 0;
+      stl.write(reinterpret_cast<const char*>(&attribute), 2);
+    }
+    std::ofstream obj(root / "feet_pkg/urdf/foot.obj");
+    obj << "# a box\n";
+    for (const Vector3& c : corners) obj << "v " << c.x() << " " << c.y() << " " << c.z() << "\n";
+    obj << "f 1 2 3\n";
+  }
+  struct Case {
+    std::string collision;
+    SoleGuess::Source source;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"<geometry><mesh filename='package://feet_pkg/meshes/foot.stl' scale='0.001 0.001 "
+            "0.001'/></geometry>",
+            SoleGuess::Source::Collision},
+           {"<geometry><mesh filename='foot.obj'/></geometry>", SoleGuess::Source::Collision},
+           {"<geometry><mesh filename='package://feet_pkg/meshes/absent.stl'/></geometry>",
+            SoleGuess::Source::Proportion}}) {
+    CAPTURE(c.collision);
+    const fs::path urdf = root / "feet_pkg/urdf/biped.urdf";
+    std::ofstream(urdf) << biped(c.collision);
+    const Model model = loadUrdf(urdf.string(), Base::Floating);
+    const RobotLayout layout = findRobotLayout(model);
+    const SoleGuess sole = guessSole(
+        model, layout.leftLeg, Eigen::VectorXd::Zero(model.variableCount()), Vector3::UnitX());
+    CHECK(sole.source == c.source);
+    if (c.source != SoleGuess::Source::Collision) continue;
+    CHECK(sole.length == Approx(0.2).margin(1e-6));
+    CHECK(sole.width == Approx(0.1).margin(1e-6));
+    CHECK((sole.offset - Vector3(0.05, 0, -0.08)).norm() < 1e-6);
+  }
+  fs::remove_all(root);
 }

@@ -305,15 +305,12 @@ inline IdealPoseSolution solveIdealPose(const Model& model, const RobotLayout& l
     }
   // The figures, at the written values.
   place(out.joints);
-  const auto angle = [](const Vector3& a, const Vector3& b) {
-    return std::atan2(a.cross(b).norm(), a.dot(b));
-  };
   for (const detail::LimbAxes& l : limbs) {
     const Vector3 along = direction(l);
-    out.worstDirection =
-        std::max({out.worstDirection, angle(upperDir(l), along), angle(lowerDir(l), along)});
-    out.worstFlexion =
-        std::max(out.worstFlexion, angle(flexing(l), l.arm ? forward : Vector3(-forward)));
+    out.worstDirection = std::max({out.worstDirection, angleBetweenVectors(upperDir(l), along),
+                                   angleBetweenVectors(lowerDir(l), along)});
+    out.worstFlexion = std::max(
+        out.worstFlexion, angleBetweenVectors(flexing(l), l.arm ? forward : Vector3(-forward)));
   }
   return out;
 }

@@ -22,7 +22,8 @@ namespace retarget {
 struct SoleGuess {
   enum class Source {
     Corners,     // three or more level frames at the bottom of the foot span the sole
-    Collision,   // the lowest points of the foot's collision shapes (boxes, spheres, cylinders)
+    Collision,   // the lowest points of the foot's collision shapes (boxes, spheres, cylinders,
+                 // capsules, meshes)
     LevelFrame,  // one level frame at the bottom (a sole frame); size in proportion to the leg
     Inertia,     // the foot's inertia read as a uniform box
     Proportion,  // nothing to go by: a foot in proportion to the leg, below the ankle
@@ -86,6 +87,9 @@ inline std::vector<Vector3> shapePoints(const CollisionShape& shape) {
       circles(s.x(), s.y());
       sphere(Vector3(0, 0, s.y()), s.x(), 1);
       sphere(Vector3(0, 0, -s.y()), s.x(), -1);
+      break;
+    case CollisionShape::Type::Mesh:
+      for (const Vector3& v : shape.vertices) add(v);
       break;
   }
   return points;

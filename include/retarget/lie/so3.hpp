@@ -94,6 +94,12 @@ inline double angleBetween(const Matrix3& a, const Matrix3& b) {
   return log(a * b.transpose()).norm();
 }
 
+/// The angle between two vectors, in [0, π]: atan2(|a × b|, a · b), accurate near 0 and π
+/// (where the acos of the normalised dot product is not); the vectors need not be unit.
+inline double angleBetweenVectors(const Vector3& a, const Vector3& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
 /// Quaternion from scalar-first components (w, x, y, z), the order of MVNX and of mapping files.
 inline Quaternion quaternionWxyz(double w, double x, double y, double z) {
   return Quaternion(w, x, y, z);

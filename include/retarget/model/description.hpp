@@ -57,12 +57,14 @@ struct Inertial {
 /// collide): what a drafted mapping reads a sole from (init_map/sole_guess.hpp). Meshes are not
 /// kept: their files are not read.
 struct CollisionShape {
-  enum class Type { Box, Sphere, Cylinder, Capsule };
+  enum class Type { Box, Sphere, Cylinder, Capsule, Mesh };
   Type type = Type::Box;
   Pose link_M_shape;
   /// Box: half extents. Sphere: radius. Cylinder and capsule: radius, half length along the
   /// shape's z (a capsule's without its caps).
   Vector3 size = Vector3::Zero();
+  /// Mesh: its vertices in the shape's frame, scaled (a URDF mesh whose file was found).
+  std::vector<Vector3> vertices;
 };
 
 struct LinkDescription {

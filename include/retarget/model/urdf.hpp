@@ -9,6 +9,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -16,6 +17,7 @@
 #include <string>
 
 #include "retarget/model/build_model.hpp"
+#include "retarget/model/detail/mesh_file.hpp"
 
 namespace retarget {
 namespace detail {
@@ -84,9 +86,14 @@ inline std::map<std::string, int> scanJoints(const std::string& xml, const std::
 
 }  // namespace detail
 
-/// Parses URDF text into a ModelDescription. `source` names the text in error messages.
+/// Parses URDF text into a ModelDescription. `source` names the text in error messages;
+/// `directory`, where the URDF is, is where its collision meshes are looked for (a relative
+/// file name beside it, `package://NAME/...` in the nearest directory above called NAME): a
+/// mesh found (STL or OBJ) becomes a shape with its vertices, one not found or not readable is
+/// left out (meshes only outline soles; they never change the kinematics).
 inline ModelDescription urdfDescriptionFromString(const std::string& xml,
-                                                  const std::string& source = "<urdf string>") {
+                                                  const std::string& source = "<urdf string>",
+                                                  const std::filesystem::path& directory = {}) {
   const std::map<std::string, int> order = detail::scanJoints(xml, source);
   urdf::ModelInterfaceSharedPtr urdf;
   std::string diagnostics;
@@ -138,8 +145,22 @@ inline ModelDescription urdfDescriptionFromString(const std::string& xml,
           shape.size = Vector3(cylinder.radius, 0.5 * cylinder.length, 0.0);
           break;
         }
+        case urdf::Geometry::MESH: {
+          const auto& mesh = static_cast<const urdf::Mesh&>(*c->geometry);
+          const std::filesystem::path file = detail::resolveMeshFile(mesh.filename, directory);
+          if (file.empty()) continue;
+          try {
+            shape.vertices = detail::readMeshVertices(file);
+          } catch (const Error&) {
+            continue;
+          }
+          const Vector3 scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
+          for (Vector3& v : shape.vertices) v = v.cwiseProduct(scale);
+          shape.type = CollisionShape::Type::Mesh;
+          break;
+        }
         default:
-          continue;  // a mesh: its file is not read
+          continue;
       }
       l.collisions.push_back(shape);
     }
@@ -205,7 +226,7 @@ inline ModelDescription urdfDescriptionFromFile(const std::string& path) {
   if (!in) throw Error(path + ": cannot open URDF file");
   std::ostringstream text;
   text << in.rdbuf();
-  return urdfDescriptionFromString(text.str(), path);
+  return urdfDescriptionFromString(text.str(), path, std::filesystem::path(path).parent_path());
 }
 
 /// Loads a URDF file as a Model. The base type is the caller's choice: a URDF does not say

@@ -140,11 +140,6 @@ class MotionQuality {
  private:
   Pose framePose(int frame) { return updateFramePlacement(model_, data_, frame); }
 
-  /// The angle between two unit vectors, accurate near 0 (where acos of the dot is not).
-  static double angleBetweenAxes(const Vector3& a, const Vector3& b) {
-    return std::atan2(a.cross(b).norm(), a.dot(b));
-  }
-
   void measureSoles(FrameQuality& f) {
     if (setup_.soles.empty()) return;
     const Vector3 com = centerOfMass(model_, data_);
@@ -179,7 +174,7 @@ class MotionQuality {
         last_[k] = q;
       }
       if (anyDown)  // the sole's normal against the vertical
-        f.stanceTilt = std::max(f.stanceTilt, angleBetweenAxes(pose.R.col(2), Vector3::UnitZ()));
+        f.stanceTilt = std::max(f.stanceTilt, angleBetweenVectors(pose.R.col(2), Vector3::UnitZ()));
     }
     f.cornersDown = static_cast<int>(down.size());
     f.supported = insideConvexHullOf(down, Eigen::Vector2d(com.x(), com.y()));
@@ -229,7 +224,7 @@ class MotionQuality {
     const Matrix3 human =
         person.orientations[static_cast<std::size_t>(p.segment)].normalized().toRotationMatrix();
     const Vector3 upRobot = robot.transpose().col(2), upHuman = human.transpose().col(2);
-    f.baseTilt = angleBetweenAxes(upRobot, upHuman);
+    f.baseTilt = angleBetweenVectors(upRobot, upHuman);
   }
 
   void measureJoints(FrameQuality& f, double time, const Eigen::VectorXd& joints) {

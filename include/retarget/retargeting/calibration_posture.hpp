@@ -155,7 +155,7 @@ inline CalibrationPosture solveCalibrationPosture(const Model& robot, const Link
     Vector3 ideal = Vector3::Zero();
     ideal[axis] = listedDir[axis] > 0 ? 1.0 : -1.0;
     const Vector3 actual = person.normalized();
-    const double departure = std::atan2(ideal.cross(actual).norm(), ideal.dot(actual));
+    const double departure = angleBetweenVectors(ideal, actual);
     const Quaternion turn = departure > options.fitTolerance
                                 ? Quaternion::FromTwoVectors(ideal, actual)
                                 : Quaternion::Identity();
@@ -177,8 +177,7 @@ inline CalibrationPosture solveCalibrationPosture(const Model& robot, const Link
   const auto worstAngle = [&] {
     double worst = 0;
     for (std::size_t p = 0; p < pairs.size(); ++p)
-      worst = std::max(worst, std::atan2(robotDir[p].cross(pairs[p].target).norm(),
-                                         robotDir[p].dot(pairs[p].target)));
+      worst = std::max(worst, angleBetweenVectors(robotDir[p], pairs[p].target));
     return worst;
   };
   const int rows = 3 * static_cast<int>(pairs.size()) + n;
