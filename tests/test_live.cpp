@@ -199,6 +199,24 @@ ExpectedCounts countIndependently(const std::vector<Delivered>& order) {
   return e;
 }
 
+/// The samples' datagrams as a lossy network delivers them, drawn from `seed`: 1 % of
+/// neighbours swapped, then 10 % dropped; the first two samples go whole (the first sample's
+/// parts tell the decoder what the stream carries).
+std::vector<Delivered> lossy(const std::vector<std::vector<Datagram>>& samples,
+                             std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Delivered> order;
+  for (std::size_t k = 0; k < samples.size(); ++k)
+    for (const Datagram& g : samples[k]) order.push_back({std::uint32_t(k), g});
+  for (std::size_t i = 4; i + 1 < order.size(); ++i)
+    if (u(rng) < 0.01) std::swap(order[i], order[i + 1]), ++i;
+  std::vector<Delivered> kept;
+  for (std::size_t i = 0; i < order.size(); ++i)
+    if (i < 4 || u(rng) >= 0.10) kept.push_back(order[i]);
+  return kept;
+}
+
 }  // namespace
 
 TEST_CASE("MVN stream: loss, reordering and faults counted as the delivered sequence says",
@@ -206,18 +224,7 @@ TEST_CASE("MVN stream: loss, reordering and faults counted as the delivered sequ
   const Motion m = floatMotion(20.0, 60.0);  // 1200 samples, 2400 datagrams
   const auto samples = datagramsOf(m, true);
   for (const std::uint64_t seed : {1u, 2u, 3u}) {
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    std::vector<Delivered> order;
-    for (std::size_t k = 0; k < samples.size(); ++k)
-      for (const Datagram& g : samples[k]) order.push_back({std::uint32_t(k), g});
-    // 1 % of neighbours swapped, then 10 % dropped; the first two samples go whole (the first
-    // sample's parts tell the decoder what the stream carries).
-    for (std::size_t i = 4; i + 1 < order.size(); ++i)
-      if (u(rng) < 0.01) std::swap(order[i], order[i + 1]), ++i;
-    std::vector<Delivered> kept;
-    for (std::size_t i = 0; i < order.size(); ++i)
-      if (i < 4 || u(rng) >= 0.10) kept.push_back(order[i]);
+    const std::vector<Delivered> kept = lossy(samples, seed);
     const ExpectedCounts want = countIndependently(kept);
     REQUIRE(want.late > 0);
     REQUIRE(want.lost > 0);
@@ -396,17 +403,7 @@ TEST_CASE("MVN stream into the retargeter: 10 % lost, 1 % reordered, every limit
   const Motion m = floatMotion(10.0, 60.0);
   Motion person = m;
   const LinkMap map = resolveMapping(file, model, person);
-  const auto samples = datagramsOf(m, true);
-  std::mt19937_64 rng(4);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::vector<Delivered> order;
-  for (std::size_t k = 0; k < samples.size(); ++k)
-    for (const Datagram& g : samples[k]) order.push_back({std::uint32_t(k), g});
-  for (std::size_t i = 4; i + 1 < order.size(); ++i)
-    if (u(rng) < 0.01) std::swap(order[i], order[i + 1]), ++i;
-  std::vector<Delivered> kept;
-  for (std::size_t i = 0; i < order.size(); ++i)
-    if (i < 4 || u(rng) >= 0.10) kept.push_back(order[i]);
+  const std::vector<Delivered> kept = lossy(datagramsOf(m, true), 4);
   const ExpectedCounts want = countIndependently(kept);
 
   MvnReceiver suit(UdpEndpoint::parse("127.0.0.1:0", "test"));

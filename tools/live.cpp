@@ -558,14 +558,17 @@ int replay(const ReplayOptions& o) {
   return 0;
 }
 
+/// The value after option `i` (which it moves past).
+std::string valueOf(const std::vector<std::string>& args, std::size_t& i) {
+  if (i + 1 >= args.size()) throw Error(args[i] + " needs a value");
+  return args[++i];
+}
+
 }  // namespace
 
 int streamCommand(const std::vector<std::string>& args) {
   StreamOptions o;
-  auto value = [&](std::size_t& i) {
-    if (i + 1 >= args.size()) throw Error(args[i] + " needs a value");
-    return args[++i];
-  };
+  const auto value = [&](std::size_t& i) { return valueOf(args, i); };
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--listen")
@@ -610,10 +613,7 @@ int streamCommand(const std::vector<std::string>& args) {
 
 int replayCommand(const std::vector<std::string>& args) {
   ReplayOptions o;
-  auto value = [&](std::size_t& i) {
-    if (i + 1 >= args.size()) throw Error(args[i] + " needs a value");
-    return args[++i];
-  };
+  const auto value = [&](std::size_t& i) { return valueOf(args, i); };
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--to")
