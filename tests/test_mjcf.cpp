@@ -371,6 +371,68 @@ TEST_CASE("MJCF: frames and their childclass place what they hold, as computed b
   CHECK((placed(0, "world").p - Vector3::Zero()).norm() == 0.0);
 }
 
+TEST_CASE("MJCF: <include> expanded as MuJoCo expands it", "[mjcf]") {
+  // Guards the expansion: a scene that includes a robot file (its own <worldbody>), which
+  // includes its defaults at the top and an arm inside a body, reads into what MuJoCo builds
+  // from the same files (poses, masses, CoM within kAgree); an error inside an included file
+  // names that file and line; a file included twice, and a missing one, are errors.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "retarget_mjcf_include";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "parts");
+  std::ofstream(dir / "parts/defaults.xml")
+      << "<mujoco><default><geom density=\"800\"/><joint range=\"-1 1\"/></default></mujoco>\n";
+  std::ofstream(dir / "parts/arm.xml")
+      << "<mujoco>\n<body name=\"arm\" pos=\"0 0.2 0.1\" euler=\"0.3 0 0\">\n"
+         "<joint name=\"shoulder\" axis=\"0 1 0\"/>\n"
+         "<geom type=\"capsule\" fromto=\"0 0 0 0 0 -0.3\" size=\"0.03\"/>\n"
+         "<site name=\"hand\" pos=\"0 0 -0.3\"/>\n</body>\n</mujoco>\n";
+  std::ofstream(dir / "robot.xml")
+      << "<mujoco model=\"robot\">\n<compiler angle=\"radian\" autolimits=\"true\"/>\n"
+         "<include file=\"retarget_mjcf_include/parts/defaults.xml\"/>\n<worldbody>\n"
+         "<body name=\"torso\" pos=\"0 0 1\"><freejoint/>\n"
+         "<geom type=\"box\" size=\"0.1 0.15 0.2\"/>\n"
+         "<include file=\"retarget_mjcf_include/parts/arm.xml\"/>\n</body>\n</worldbody>\n"
+         "</mujoco>\n";
+  const std::string scene =
+      "<mujoco model=\"scene\">\n<include file=\"retarget_mjcf_include/robot.xml\"/>\n"
+      "<worldbody>\n<geom type=\"plane\" size=\"2 2 0.1\"/>\n</worldbody>\n</mujoco>\n";
+  Mujoco mj(scene, false);  // saved as retarget_mjcf_test.xml beside the folder
+  const fs::path scenePath = fs::temp_directory_path() / "retarget_mjcf_test.xml";
+  const Model model = loadMjcf(scenePath.string());
+  CHECK(model.floatingBase());
+  CHECK(model.findVariable("shoulder") >= 0);
+  CHECK(model.variable(model.variableIndex("shoulder")).limits.upper == 1.0);  // the default
+  const Disagreement e = compare(model, mj, 50);
+  CHECK(e.bodies == 2);
+  CHECK(e.sites == 1);
+  CHECK(e.pose < kAgree);
+  CHECK(e.mass < kAgree * 10);
+  CHECK(e.robotCom < kAgree);
+
+  const auto fails = [&](const std::string& xml) {
+    std::ofstream(dir / "main.xml") << xml;
+    try {
+      loadMjcf((dir / "main.xml").string());
+    } catch (const Error& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  std::ofstream(dir / "parts/bad.xml") << "<mujoco>\n<body>\n<joint type=\"ball\"/>\n</body>\n"
+                                          "</mujoco>\n";
+  CHECK(fails("<mujoco><worldbody>\n<include file=\"parts/bad.xml\"/>\n</worldbody></mujoco>") ==
+        (dir / "parts/bad.xml").string() +
+            ":3: <joint>: ball joints are not supported (retarget's joints have one axis)");
+  CHECK(fails("<mujoco>\n<include file=\"parts/defaults.xml\"/>\n"
+              "<include file=\"parts/defaults.xml\"/>\n</mujoco>") ==
+        (dir / "main.xml").string() + ":3: <include>: 'parts/defaults.xml' is included twice");
+  CHECK(fails("<mujoco>\n<include file=\"parts/none.xml\"/>\n</mujoco>") ==
+        (dir / "main.xml").string() + ":2: <include>: no file '" +
+            (dir / "parts/none.xml").string() + "'");
+  fs::remove_all(dir);
+}
+
 TEST_CASE("MJCF: what the reader does not support is an error naming the element and line",
           "[mjcf]") {
   const auto body = [](const std::string& inside) {
@@ -410,7 +472,8 @@ TEST_CASE("MJCF: what the reader does not support is an error naming the element
         "robot.xml:4: <body>: a second body with a free joint (the first at line 3): one "
         "floating robot per file");
   CHECK(fails("<mujoco>\n<include file=\"arm.xml\"/>\n</mujoco>") ==
-        "robot.xml:2: <include>: <include> is not supported; merge the included file");
+        "robot.xml:2: <include>: MJCF text read without its directory cannot include files (load "
+        "the file itself)");
   CHECK(fails("<mujoco>\n<worldbody>\n<body name=\"b\"><joint/></body>\n</worldbody>\n"
               "<equality>\n<weld body1=\"b\"/>\n</equality>\n</mujoco>") ==
         "robot.xml:6: <weld>: equality constraints of this kind close a kinematic loop and are "

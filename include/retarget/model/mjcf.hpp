@@ -5,9 +5,10 @@
 // writing an orientation under <compiler angle eulerseq>, default classes and childclass,
 // explicit inertials and the inertia of primitive geoms where MuJoCo infers it, joint ranges
 // (autolimits), joint equalities with a linear polynomial as mimic joints, and sites as frames.
-// Whatever else would change the kinematics (ball joints, loop closures, <include>, <attach>,
-// <replicate>, composites) is an error that names the element and its line; what does not
-// (actuators, sensors, assets, contacts, tendons, visual settings) is ignored.
+// <include> is expanded as MuJoCo expands it (detail/mjcf_include.hpp). Whatever else would
+// change the kinematics (ball joints, loop closures, <attach>, <replicate>, composites) is an
+// error that names the element and its line (in the included file, for an included one); what
+// does not (actuators, sensors, assets, contacts, tendons, visual settings) is ignored.
 //
 // Names: every body is a link of its name ("body<id>" when unnamed, id in MuJoCo's order),
 // every named site a link fixed to its body; a joint whose anchor is off its body's origin,
@@ -18,6 +19,7 @@
 #include <tinyxml2.h>
 
 #include <Eigen/Eigenvalues>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -28,6 +30,7 @@
 #include "retarget/model/build_model.hpp"
 #include "retarget/model/detail/mjcf_attributes.hpp"
 #include "retarget/model/detail/mjcf_geom.hpp"
+#include "retarget/model/detail/mjcf_include.hpp"
 
 namespace retarget {
 
@@ -63,8 +66,6 @@ class Reader {
         world = e;
       } else if (tag == "equality")
         equalities.push_back(e);
-      else if (tag == "include")
-        throw Error(at(source_, e) + ": <include> is not supported; merge the included file");
       else if (!ignored.count(tag))
         throw Error(at(source_, e) + ": unknown or unsupported element");
     }
@@ -462,16 +463,28 @@ class Reader {
 
 }  // namespace detail::mjcf
 
-/// Parses MJCF text. `source` names the text in error messages.
+/// Parses MJCF text. `source` names the text in error messages; `directory` is where its
+/// <include> files are (the main file's directory; empty: text that includes nothing).
 inline MjcfDescription mjcfDescriptionFromString(const std::string& xml,
-                                                 const std::string& source = "<mjcf string>") {
+                                                 const std::string& source = "<mjcf string>",
+                                                 const std::filesystem::path& directory = {}) {
   tinyxml2::XMLDocument doc;
   if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS)
     throw Error(source + ":" + std::to_string(doc.ErrorLineNum()) +
                 ": not a valid MJCF: malformed XML (" + doc.ErrorName() + ")");
-  const tinyxml2::XMLElement* root = doc.RootElement();
+  tinyxml2::XMLElement* root = doc.RootElement();
   if (!root || std::string(root->Name()) != "mujoco")
     throw Error(source + ": not an MJCF file: the root element is not <mujoco>");
+  detail::mjcf::Origins origins;
+  std::set<std::string> included;
+  detail::mjcf::expandIncludes(doc, root, directory, source, origins, included);
+  detail::mjcf::mergeWorldbodies(root, source);
+  // The reader's messages name an included element's own file and line.
+  struct Scope {
+    const detail::mjcf::Origins* saved = detail::mjcf::includedOrigins;
+    ~Scope() { detail::mjcf::includedOrigins = saved; }
+  } scope;
+  detail::mjcf::includedOrigins = origins.empty() ? nullptr : &origins;
   return detail::mjcf::Reader(source).read(root);
 }
 
@@ -480,7 +493,7 @@ inline MjcfDescription mjcfDescriptionFromFile(const std::string& path) {
   if (!in) throw Error(path + ": cannot open MJCF file");
   std::ostringstream text;
   text << in.rdbuf();
-  return mjcfDescriptionFromString(text.str(), path);
+  return mjcfDescriptionFromString(text.str(), path, std::filesystem::path(path).parent_path());
 }
 
 /// Loads an MJCF file as a Model with the base its file implies: floating when its top-level

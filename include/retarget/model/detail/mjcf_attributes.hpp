@@ -19,7 +19,21 @@
 
 namespace retarget::detail::mjcf {
 
+/// Where an element that an <include> brought in was written (mjcf_include.hpp).
+struct Origin {
+  std::string file;
+  int line = 0;
+};
+using Origins = std::map<const tinyxml2::XMLElement*, Origin>;
+/// The included elements of the model being read on this thread (null: none).
+inline thread_local const Origins* includedOrigins = nullptr;
+
+/// "file:line: <tag>" for messages: the main file's, or the included file's for an element an
+/// <include> brought in.
 inline std::string at(const std::string& source, const tinyxml2::XMLElement* e) {
+  if (includedOrigins)
+    if (const auto it = includedOrigins->find(e); it != includedOrigins->end())
+      return it->second.file + ":" + std::to_string(it->second.line) + ": <" + e->Name() + ">";
   return source + ":" + std::to_string(e->GetLineNum()) + ": <" + e->Name() + ">";
 }
 
