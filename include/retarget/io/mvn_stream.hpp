@@ -458,7 +458,7 @@ class MvnStreamDecoder {
     }
     c.stats.incomplete += partial;
     HumanFrame& f = c.frame;
-    copyFrame(f, c.previous);
+    c.previous = f;  // sized alike: no allocation
     const double dt = interval(c, p);
     for (int s = 0; s < kMvnBodySegments; ++s) {
       const std::uint32_t bit = 1u << s;
@@ -483,15 +483,6 @@ class MvnStreamDecoder {
     lastCharacter_ = c.id;
     ++framesInFeed_;
     return true;
-  }
-
-  static void copyFrame(const HumanFrame& from, HumanFrame& to) {
-    to.time = from.time;
-    for (std::size_t i = 0; i < std::size_t(kMvnBodySegments); ++i) {
-      to.orientations[i] = from.orientations[i];
-      to.angularVelocities[i] = from.angularVelocities[i];
-      to.positions[i] = from.positions[i];
-    }
   }
 
   /// Seconds between the newest frame and the waiting sample: their counter difference times

@@ -12,7 +12,8 @@
 //     if (suit.latest(frame)) { rt.setTargets(frame); rt.step(dt); }
 //   }
 //
-// After construction, polling and taking frames allocate nothing and throw nothing.
+// After construction, polling and taking frames into sized frames allocate nothing; polling
+// throws nothing.
 
 #include <chrono>
 #include <cstdint>
@@ -66,11 +67,11 @@ class MvnReceiver {
     return frames;
   }
 
-  /// Copies the chosen character's newest sample into `frame` (sized HumanFrame(23): no
-  /// allocation); whether it is one not taken before.
-  bool latest(HumanFrame& frame) noexcept {
+  /// Copies the chosen character's newest sample into `frame` (sized HumanFrame(23), or sized
+  /// by the first copy: no allocation after); whether it is one not taken before.
+  bool latest(HumanFrame& frame) {
     if (wanted_ < 0 || !decoder_.hasFrame(wanted_)) return false;
-    copy(decoder_.frame(wanted_), frame);
+    frame = decoder_.frame(wanted_);
     const bool fresh = queued_ > 0;
     queued_ = 0;
     return fresh;
@@ -78,9 +79,9 @@ class MvnReceiver {
 
   /// The oldest sample not yet taken (in the order they came), into `frame`; false when none
   /// is waiting. Samples beyond kQueue not taken in time are dropped, oldest first (overruns()).
-  bool next(HumanFrame& frame) noexcept {
+  bool next(HumanFrame& frame) {
     if (queued_ == 0) return false;
-    copy(queue_[(head_ + kQueue - queued_) % kQueue], frame);
+    frame = queue_[(head_ + kQueue - queued_) % kQueue];
     --queued_;
     return true;
   }
@@ -119,20 +120,12 @@ class MvnReceiver {
     return frames;
   }
   void push(const HumanFrame& f) {
-    copy(f, queue_[head_]);
+    queue_[head_] = f;  // sized alike: no allocation
     head_ = (head_ + 1) % kQueue;
     if (queued_ == kQueue)
       ++overruns_;
     else
       ++queued_;
-  }
-  static void copy(const HumanFrame& from, HumanFrame& to) {
-    to.time = from.time;
-    for (std::size_t i = 0; i < from.orientations.size() && i < to.orientations.size(); ++i) {
-      to.orientations[i] = from.orientations[i];
-      to.angularVelocities[i] = from.angularVelocities[i];
-      to.positions[i] = from.positions[i];
-    }
   }
 
   UdpSocket socket_;
