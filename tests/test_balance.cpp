@@ -1294,6 +1294,140 @@ TEST_CASE("Offline loop: balance on CMU clips onto iCub and Atlas", "[balance][d
   }
 }
 
+// What it guards: which flights of the person the schedule bridges on the foot they land on
+// (offline/feet_schedule.hpp, FlightBridge), on a stance made by hand at 100 Hz: the last
+// `window` seconds of a flight onto the other foot, not a flight under 0.1 s (a walk's double
+// support the detector missed) or over 0.5 s (no jump lasts that long), not a landing on the
+// foot it left from, not a flight the person turns in, not one the take ends in; stance frames
+// are never changed.
+TEST_CASE("Flight bridge: the landing foot's stance ahead of the person's", "[balance]") {
+  const int frames = 100;
+  Motion motion;
+  for (int k = 0; k < frames; ++k) {
+    HumanFrame f(1);
+    f.time = 0.01 * k;
+    motion.frames.push_back(f);
+  }
+  // Right foot down until frame 20, a flight of 30 frames (0.3 s), then left down.
+  auto stanceOf = [&](int flightStart, int landing, FeetFlags before, FeetFlags after) {
+    std::vector<FeetFlags> s(std::size_t(frames), FeetFlags{});
+    for (int k = 0; k < frames; ++k)
+      if (k < flightStart)
+        s[std::size_t(k)] = before;
+      else if (k >= landing)
+        s[std::size_t(k)] = after;
+    return s;
+  };
+  const FeetFlags right{false, true}, left{true, false}, none{};
+  FlightBridge bridge;
+  bridge.window = 0.2;
+  bridge.baseSegment = 0;
+  SECTION("onto the other foot: its last 0.2 s") {
+    const auto stance = stanceOf(20, 50, right, left);
+    long count = -1;
+    const auto b = bridgeFlights(stance, motion, 2, bridge, &count);
+    CHECK(count == 1);
+    for (int k = 0; k < frames; ++k) {
+      INFO("frame " << k);
+      const FeetFlags expected = k >= 30 && k < 50 ? left : stance[std::size_t(k)];
+      CHECK(b[std::size_t(k)] == expected);
+    }
+    bridge.window = 0.0;
+    CHECK(bridgeFlights(stance, motion, 2, bridge) == stance);
+  }
+  SECTION("shorter than 0.1 s: a missed double support") {
+    const auto stance = stanceOf(20, 29, right, left);
+    long count = -1;
+    CHECK(bridgeFlights(stance, motion, 2, bridge, &count) == stance);
+    CHECK(count == 0);
+    CHECK(bridgeFlights(stanceOf(20, 31, right, left), motion, 2, bridge)[20] == left);
+  }
+  SECTION("longer than 0.5 s: the detector's, not a jump") {
+    const auto stance = stanceOf(20, 80, right, left);
+    CHECK(bridgeFlights(stance, motion, 2, bridge) == stance);
+    CHECK(bridgeFlights(stanceOf(30, 80, right, left), motion, 2, bridge)[70] == left);
+  }
+  SECTION("back onto the foot it left from") {
+    const auto stance = stanceOf(20, 50, right, right);
+    CHECK(bridgeFlights(stance, motion, 2, bridge) == stance);
+  }
+  SECTION("a turn in the air: the robot pivots instead") {
+    const auto stance = stanceOf(20, 50, right, left);
+    for (int k = 50; k < frames; ++k)  // turned 70° about the vertical on landing
+      motion.frames[std::size_t(k)].orientations[0] =
+          Quaternion(Eigen::AngleAxisd(70 * kPi / 180, Vector3::UnitZ()));
+    CHECK(bridgeFlights(stance, motion, 2, bridge) == stance);
+    bridge.turnLimit = 80 * kPi / 180;
+    CHECK(bridgeFlights(stance, motion, 2, bridge)[45] == left);
+    bridge.baseSegment = -1;  // turns not measured
+    bridge.turnLimit = 60 * kPi / 180;
+    CHECK(bridgeFlights(stance, motion, 2, bridge)[45] == left);
+  }
+  SECTION("a flight the take ends in") {
+    const auto stance = stanceOf(70, frames, right, none);
+    CHECK(bridgeFlights(stance, motion, 2, bridge) == stance);
+  }
+}
+
+// What it guards: the flight bridge on real data, measured from the written postures by the
+// quality figures (quality/, which share no code with the constraints). CMU 10_02_daz onto
+// iCub: the person skips onto the left foot (a flight of 0.25 s) and kicks with the right.
+// Unbridged, the robot's left foot touched down only at the person's landing, the kicking foot
+// stayed down through the kick, and a pivot on it skated (measured: 75.5 mm, 4.9° more error
+// than with contacts alone); bridged, the robot follows the kick standing on its soles
+// (measured: 0.1 mm, 2.6° more, support on every frame).
+TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz onto iCub)",
+          "[balance][data]") {
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping the flight bridge on 10_02_daz");
+    return;
+  }
+  const Model model =
+      loadUrdf((test::sharedData() / "robots/icub/iCubGazeboV2_5.urdf").string(), Base::Floating);
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/10_02_daz.bvh").string());
+  const LinkMap map = resolveMapping(file, model, motion);
+  std::vector<SoleRectangle> soles;
+  for (const MappingFile::Foot& f : file.feet)
+    soles.push_back({model.frameIndex(f.frame), f.length, f.width, f.offset});
+  const QualitySetup setup = QualitySetup::from(model, map, soles);
+  struct Run {
+    double error;
+    ClipQuality quality;
+    long bridged;
+  };
+  auto run = [&](bool balance, double bridge) {
+    OfflineOptions o;
+    o.contacts = true;
+    o.balance = balance;
+    o.flightBridge = bridge;
+    MotionQuality quality(model, setup);
+    const RetargetingSummary sum = retargetMotion<LogMap>(
+        model, file, map, motion, 0.0,
+        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s, const Eigen::VectorXd&,
+            const FrameEvents& events) { quality.add(f.time, base, s, f, events.recovered); },
+        o);
+    return Run{sum.meanOverLinks() * 180 / kPi, quality.clip(), sum.bridgedFlights};
+  };
+  const OfflineOptions defaults;
+  const Run contacts = run(false, 0.0), bridged = run(true, defaults.flightBridge),
+            unbridged = run(true, 0.0);
+  std::printf(
+      "10_02_daz onto iCub: %.2f deg with contacts; balance bridged %.2f deg, skating %.1f mm, "
+      "supported %ld of %ld; unbridged %.2f deg, skating %.1f mm\n",
+      contacts.error, bridged.error, 1000 * bridged.quality.skate, bridged.quality.supported,
+      bridged.quality.frames, unbridged.error, 1000 * unbridged.quality.skate);
+  CHECK(bridged.bridged == 1);  // the skip at 2.6 s (0.25 s in the air)
+  CHECK(unbridged.bridged == 0);
+  CHECK(bridged.error < contacts.error + 3.0);
+  CHECK(bridged.quality.supported == bridged.quality.frames);
+  CHECK(bridged.quality.skate < 0.002);
+  CHECK(bridged.quality.feetCrossed == 0);
+  // The bridge is what does it.
+  CHECK(unbridged.error > contacts.error + 4.0);
+  CHECK(unbridged.quality.skate > 0.02);
+}
+
 // ------------------------------------------------------------------ the support polygon's hull
 // What it guards: convexHull and insideHull, which CenterOfMassSupport and the offline figures
 // share, against brute force that shares nothing with them: a point lies in the convex hull of

@@ -147,9 +147,10 @@ int run(const RunOptions& options) {
   if (o.offline.balance && summary.feet)
     std::printf(
         "  weight shifts: %ld lift-offs waited for the CoM to be over the other foot (longest "
-        "%.2f s), %ld lifted before it was; %ld steps to turn a foot, %ld pivots on one\n",
+        "%.2f s), %ld lifted before it was; %ld steps to turn a foot, %ld pivots on one; %ld "
+        "flights of the person bridged on the foot they land on\n",
         summary.delayedLiftOffs, summary.longestHold, summary.forcedLiftOffs, summary.turnSteps,
-        summary.pivots);
+        summary.pivots, summary.bridgedFlights);
   if (o.offline.basePosition)
     std::printf("  base: follows the pelvis, scaled by the leg-length ratio %.3f\n",
                 summary.baseScale);

@@ -26,18 +26,101 @@ namespace retarget {
 using FeetFlags = std::array<bool, StanceDetector::kMaxFeet>;
 
 /// The person's feet over a whole take: stance[k][i] (foot i bears weight at frame k; every
-/// foot at frame 0), and liftingSoon[k][i] (it does and lifts within `preview` seconds).
+/// foot at frame 0); scheduled[k][i], what the robot's schedule follows: the stance with the
+/// person's flights bridged (below); liftingSoon[k][i] (scheduled, and lifts within `preview`
+/// seconds).
+///
+/// A robot does not jump. Through a flight of the person (no foot down: a jump, a hop, a
+/// running stride, a kick's skip) it stands on what it has, and where the person lands on
+/// another foot than they left from, the robot's would touch down only at the person's landing
+/// and then still have to move its weight over before the other foot could lift: on CMU
+/// 10_02_daz (a skip onto the left foot, then a kick) iCub held its kicking foot on the ground
+/// through the whole kick, 60–80° off on each of its leg's links. So the flight's last
+/// seconds (FlightBridge) count as stance on the feet the person lands on: the robot's landing
+/// foot comes down while the person is in the air, and the weight moves over as it lands.
 struct PersonStance {
-  std::vector<FeetFlags> stance, liftingSoon;
+  std::vector<FeetFlags> stance, scheduled, liftingSoon;
+  long bridgedFlights = 0;
 };
+
+/// How far `b` is turned from `a` about the vertical (rad, in [0, π]).
+inline double headingTurn(const Quaternion& a, const Quaternion& b) {
+  const Quaternion r = b * a.conjugate();
+  return std::abs(std::remainder(2.0 * std::atan2(r.z(), r.w()), 2.0 * kPi));
+}
+
+/// When a flight of the person is bridged (PersonStance): over its last `window` seconds, if
+/// it lands on a foot the person did not leave from, lasts between `shortest` and `longest`
+/// seconds, and the person's base segment turns less than `turnLimit` in it.
+struct FlightBridge {
+  double window = 0.0;  // s (0: no flight is bridged)
+  // s: the stance detector takes a walk's double support for a flight of 40–70 ms (CMU 02_01);
+  // bridged, the landing foot was anchored short of where the person puts it (Atlas on 02_01,
+  // 0.75° more error), while the robot already bridges those on the foot it leaves from.
+  double shortest = 0.1;
+  // s: no one is in the air longer (a 0.5 s flight is a 30 cm jump); what the detector takes for
+  // a longer one is a foot moving fast near the ground (a dance step: CMU 05_14_daz, 0.85 s),
+  // and the robot's foot put down early there landed across the other.
+  double longest = 0.5;
+  // rad: a person who turns in the air (a leap with a half turn: CMU 131_03, 70° and 141°) is
+  // followed by a pivot on the foot the robot stays on (ContactSchedule); bridged, the landed
+  // foot held the robot from turning (iCub on 131_03, 397 steps not Ok against 0).
+  double turnLimit = 60.0 * kPi / 180.0;
+  int baseSegment = -1;  // the person's base segment (-1: turns not measured)
+};
+
+/// The stance with the flights `bridge` selects bridged on the feet that land first after
+/// them (a flight that the take ends in is left as it is); `count`, if given, is set to the
+/// number bridged.
+inline std::vector<FeetFlags> bridgeFlights(const std::vector<FeetFlags>& stance,
+                                            const Motion& motion, int feet,
+                                            const FlightBridge& bridge, long* count = nullptr) {
+  if (count) *count = 0;
+  std::vector<FeetFlags> bridged = stance;
+  const auto down = [&](std::size_t k) {
+    return std::any_of(stance[k].begin(), stance[k].begin() + feet, [](bool b) { return b; });
+  };
+  const int base = bridge.baseSegment;
+  std::size_t k = 0;
+  while (k < stance.size()) {
+    if (down(k)) {
+      ++k;
+      continue;
+    }
+    std::size_t landing = k;  // the flight is [k, landing)
+    while (landing < stance.size() && !down(landing)) ++landing;
+    if (k == 0 || landing == stance.size()) {
+      k = landing;
+      continue;
+    }
+    const HumanFrame &before = motion.frames[k - 1], &after = motion.frames[landing];
+    const bool turned = base >= 0 && base < before.segmentCount() && base < after.segmentCount() &&
+                        headingTurn(before.orientations[std::size_t(base)],
+                                    after.orientations[std::size_t(base)]) >= bridge.turnLimit;
+    // Only a landing on a foot the person did not leave from: the robot is on those already.
+    bool otherFoot = false;
+    for (int i = 0; i < feet; ++i)
+      otherFoot = otherFoot || (stance[landing][std::size_t(i)] && !stance[k - 1][std::size_t(i)]);
+    const double duration = after.time - motion.frames[k].time;
+    if (otherFoot && duration >= bridge.shortest && duration <= bridge.longest && !turned &&
+        bridge.window > 0.0) {
+      for (std::size_t j = k; j < landing; ++j)
+        if (after.time - motion.frames[j].time <= bridge.window) bridged[j] = stance[landing];
+      if (count) ++*count;
+    }
+    k = landing;
+  }
+  return bridged;
+}
 
 /// MVNX contacts when the file has them for two feet, else height (above the lower foot) and
 /// speed (StanceDetector).
 inline PersonStance personStance(const Motion& motion, const MappingFile& file,
                                  const std::array<int, StanceDetector::kMaxFeet>& footSegments,
-                                 int feet, double preview) {
+                                 int feet, double preview, const FlightBridge& bridge = {}) {
   const std::size_t frames = motion.frames.size();
   PersonStance p{std::vector<FeetFlags>(frames, FeetFlags{true, true, true, true}),
+                 {},
                  std::vector<FeetFlags>(frames, FeetFlags{})};
   StanceDetector detector(footSegments, feet);
   const bool mvnxContacts = !motion.footContacts.empty() && feet == 2;
@@ -53,10 +136,11 @@ inline PersonStance personStance(const Motion& motion, const MappingFile& file,
       p.stance[k][std::size_t(i)] = stance;
     }
   }
+  p.scheduled = bridgeFlights(p.stance, motion, feet, bridge, &p.bridgedFlights);
   for (int i = 0; i < feet; ++i) {
     double nextLiftOff = std::numeric_limits<double>::infinity();
     for (std::size_t k = frames; k-- > 0;) {
-      const bool stance = p.stance[k][std::size_t(i)];
+      const bool stance = p.scheduled[k][std::size_t(i)];
       if (!stance) nextLiftOff = motion.frames[k].time;
       p.liftingSoon[k][std::size_t(i)] = stance && nextLiftOff - motion.frames[k].time <= preview;
     }
@@ -115,7 +199,7 @@ class RobotFeet {
           headingDifference(rt.targetOrientation(base), sole.R) - neutralTwist_[std::size_t(i)],
           2.0 * kPi);
     }
-    schedule_.update(person_.stance[k].data(), person_.liftingSoon[k].data(), com.head<2>(),
+    schedule_.update(person_.scheduled[k].data(), person_.liftingSoon[k].data(), com.head<2>(),
                      corners_.data(), interval, grounded.data(), &turns);
   }
 

@@ -20,6 +20,10 @@ struct OfflineOptions {
   // person's lift-off, and moves at most this fast (m/s) to a support it is outside of.
   double preview = 0.3;
   double transferSpeed = 0.5;
+  // With balance: the last s of a flight of the person (no foot down) counted as stance on the
+  // feet they land on (offline/feet_schedule.hpp, FlightBridge): a robot does not jump, and its
+  // landing foot comes down while the person is still in the air.
+  double flightBridge = 0.2;
   // With contacts: steps per second at least (substeps with interpolated targets), since the
   // linearised contact drifts by O(dt²) per step. FootContact compensates the drift each step
   // repeats; what is left where the motion changes at a frame made a stance sole's corners
@@ -95,8 +99,9 @@ struct RetargetingSummary {
   // that lifted after the longest hold anyway, and the longest delay (s).
   long delayedLiftOffs = 0, forcedLiftOffs = 0;
   double longestHold = 0;
-  // With balance: steps taken to turn a foot the person turned on the ground, and pivots.
-  long turnSteps = 0, pivots = 0;
+  // With balance: steps taken to turn a foot the person turned on the ground, pivots, and
+  // flights of the person bridged on the foot they land on (FlightBridge).
+  long turnSteps = 0, pivots = 0, bridgedFlights = 0;
   double baseScale = 0;  // with base position tracking: the leg-length ratio used (else 0)
   // Frames whose written joints moved faster than a joint velocity limit (the constraint's,
   // overrides included) since the frame before: 0 unless `converge` (or smoothing) lets them.

@@ -40,8 +40,13 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
       offlineRetargeterOptions(model, file, motion, offline, sum.baseScale);
   const OfflineFeet feet(model, file, map, motion, offline);
   for (const Sole& sole : feet.soles) sum.soleFreeAxes.push_back(sole.free);
+  const int baseSegment =
+      file.baseLink >= 0 ? motion.findSegment(file.links[std::size_t(file.baseLink)].human) : -1;
+  FlightBridge bridge;
+  if (offline.balance) bridge.window = offline.flightBridge;
+  bridge.baseSegment = baseSegment;
   const PersonStance person =
-      personStance(motion, file, feet.segments, feet.count(), offline.preview);
+      personStance(motion, file, feet.segments, feet.count(), offline.preview, bridge);
   LinkMap levelled = map;
   if (offline.levelFeet && (offline.contacts || offline.balance))
     for (const FootLevelling& l : levelFeet(levelled, model, file, motion, feet.soles, person)) {
@@ -74,8 +79,6 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   Data data(model);  // the posture before each frame, for the schedule
   const double stepRate = offline.contacts ? std::max(rate, offline.contactRate) : rate;
   FrameStepper stepper(motion.frames.front());
-  const int baseSegment =
-      file.baseLink >= 0 ? motion.findSegment(file.links[std::size_t(file.baseLink)].human) : -1;
   const bool smoothing = offline.smooth > 0;
   MinimumJerk smoother(model, smoothing ? offline.smooth : 1.0, offline.maxJump);
   MotionMetrics metrics(model, feet.soles, rt.linkCount(), sum);
@@ -135,6 +138,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   sum.longestHold = robotFeet.schedule().longestHold();
   sum.turnSteps = robotFeet.schedule().turnSteps();
   sum.pivots = robotFeet.schedule().pivots();
+  sum.bridgedFlights = person.bridgedFlights;
   return sum;
 }
 
