@@ -1394,7 +1394,7 @@ TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz on
   struct Run {
     double error;
     ClipQuality quality;
-    long bridged;
+    long bridged, bridgedFrames;
   };
   auto run = [&](bool balance, double bridge) {
     OfflineOptions o;
@@ -1407,7 +1407,8 @@ TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz on
         [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s, const Eigen::VectorXd&,
             const FrameEvents& events) { quality.add(f.time, base, s, f, events.recovered); },
         o);
-    return Run{sum.meanOverLinks() * 180 / kPi, quality.clip(), sum.bridgedFlights};
+    return Run{sum.meanOverLinks() * 180 / kPi, quality.clip(), sum.bridgedFlights,
+               long(sum.bridgedFrames.size())};
   };
   const OfflineOptions defaults;
   const Run contacts = run(false, 0.0), bridged = run(true, defaults.flightBridge),
@@ -1417,7 +1418,8 @@ TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz on
       "supported %ld of %ld; unbridged %.2f deg, skating %.1f mm\n",
       contacts.error, bridged.error, 1000 * bridged.quality.skate, bridged.quality.supported,
       bridged.quality.frames, unbridged.error, 1000 * unbridged.quality.skate);
-  CHECK(bridged.bridged == 1);  // the skip at 2.6 s (0.25 s in the air)
+  CHECK(bridged.bridged == 1);         // the skip at 2.6 s (0.25 s in the air)
+  CHECK(bridged.bridgedFrames == 24);  // its last 0.2 s at 120 Hz, marked in the report
   CHECK(unbridged.bridged == 0);
   CHECK(bridged.error < contacts.error + 3.0);
   CHECK(bridged.quality.supported == bridged.quality.frames);

@@ -37,15 +37,18 @@ inline void printQuality(const MotionQuality& q) {
                 c.discontinuities);
 }
 
-/// The report's timeline marks: the recovered jumps, then the frames of each artefact; those
-/// of the ground only when the run held the robot to it (`ground`: contacts or balance), since
-/// a floating base that is not is off the ground on every frame.
+/// The report's timeline marks: the recovered jumps and the person's flights bridged on the
+/// landing foot, then the frames of each artefact; those of the ground only when the run held
+/// the robot to it (`ground`: contacts or balance), since a floating base that is not is off
+/// the ground on every frame.
 inline std::vector<std::pair<std::string, std::vector<long>>> timelineMarks(
-    const MotionQuality& q, const std::vector<long>& recoveredFrames, bool ground) {
+    const MotionQuality& q, const std::vector<long>& recoveredFrames,
+    const std::vector<long>& bridgedFrames, bool ground) {
   constexpr double kTilted = 2.0 * kPi / 180;  // rad: a stance sole tilted further
   constexpr double kSkating = 0.02;            // m/s: a corner down sliding faster
   std::vector<std::pair<std::string, std::vector<long>>> marks;
   marks.push_back({"recovered jump", recoveredFrames});
+  marks.push_back({"flight bridged", bridgedFrames});
   const std::vector<FrameQuality>& f = q.frames();
   const auto add = [&](const char* kind, auto test) {
     std::vector<long> frames;

@@ -215,7 +215,7 @@ int run(const RunOptions& options) {
     std::printf("  wrote %s\n", o.metrics.c_str());
   }
   if (!o.report.empty()) {
-    recording.marks = tools::timelineMarks(quality, summary.recoveredFrames,
+    recording.marks = tools::timelineMarks(quality, summary.recoveredFrames, summary.bridgedFrames,
                                            o.offline.contacts || o.offline.balance);
     try {
       writeAtomically(o.report, [&](std::ostream& page) {

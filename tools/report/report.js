@@ -483,10 +483,12 @@ function summaryTable() {
 }
 
 // ------------------------------------------------------------------ marks on the timeline
-// What the command measured on each frame (recovered jumps, and the artefacts of
-// docs/quality.md), as runs of frames over the slider; a click jumps to a run's first frame.
+// What the command did or measured on each frame (recovered jumps, the person's flights bridged
+// on the landing foot, and the artefacts of docs/quality.md), as runs of frames over the
+// slider; a click jumps to a run's first frame.
 const markColours = {
-  'recovered jump': '#6a3fb5', 'CoM off the soles': '#d03020', 'skating': '#e07b00',
+  'recovered jump': '#6a3fb5', 'flight bridged': '#2e7d32', 'CoM off the soles': '#d03020',
+  'skating': '#e07b00',
   'sole tilted': '#b08a00', 'feet crossed': '#c2185b', 'hands crossed': '#8e44ad',
   'faster than a limit': '#00838f',
 };

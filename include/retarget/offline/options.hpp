@@ -100,8 +100,10 @@ struct RetargetingSummary {
   long delayedLiftOffs = 0, forcedLiftOffs = 0;
   double longestHold = 0;
   // With balance: steps taken to turn a foot the person turned on the ground, pivots, and
-  // flights of the person bridged on the foot they land on (FlightBridge).
+  // flights of the person bridged on the foot they land on (FlightBridge), and the frames
+  // (indices into the motion) bridged.
   long turnSteps = 0, pivots = 0, bridgedFlights = 0;
+  std::vector<long> bridgedFrames;
   double baseScale = 0;  // with base position tracking: the leg-length ratio used (else 0)
   // Frames whose written joints moved faster than a joint velocity limit (the constraint's,
   // overrides included) since the frame before: 0 unless `converge` (or smoothing) lets them.

@@ -139,6 +139,8 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   sum.turnSteps = robotFeet.schedule().turnSteps();
   sum.pivots = robotFeet.schedule().pivots();
   sum.bridgedFlights = person.bridgedFlights;
+  for (std::size_t k = 0; k < person.stance.size(); ++k)
+    if (person.scheduled[k] != person.stance[k]) sum.bridgedFrames.push_back(long(k));
   return sum;
 }
 
