@@ -1,13 +1,17 @@
 #pragma once
 // Shared helpers for the tests: where the robots are, random configurations.
 
+#include <array>
 #include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "retarget/io/mapping_file.hpp"
 #include "retarget/lie/random.hpp"
 #include "retarget/model/model.hpp"
+#include "retarget/offline/contact_schedule.hpp"
+#include "retarget/quality/ground_support.hpp"
 
 namespace retarget::test {
 
@@ -61,6 +65,25 @@ inline Eigen::VectorXd randomJoints(const Model& model, std::mt19937_64& rng) {
     s[i] = uniformIn(rng, lo, hi);
   }
   return s;
+}
+
+/// Two 0.2 × 0.1 soles side by side in the ground plane, centres at y = ±0.1 (foot 0 on the
+/// left), for ContactSchedule.
+inline std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> sideBySideSoles() {
+  std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> soles{};
+  for (int f = 0; f < 2; ++f)
+    for (int c = 0; c < 4; ++c)
+      soles[std::size_t(f)][std::size_t(c)] =
+          Eigen::Vector2d(c & 1 ? 0.1 : -0.1, (f == 0 ? 0.1 : -0.1) + (c & 2 ? 0.05 : -0.05));
+  return soles;
+}
+
+/// The soles of a mapping file's `feet`, as quality/ measures them.
+inline std::vector<SoleRectangle> solesOf(const Model& model, const MappingFile& file) {
+  std::vector<SoleRectangle> soles;
+  for (const MappingFile::Foot& f : file.feet)
+    soles.push_back({model.frameIndex(f.frame), f.length, f.width, f.offset});
+  return soles;
 }
 
 }  // namespace retarget::test

@@ -607,22 +607,8 @@ TEST_CASE("Retargeter: an iteration limit holds the posture", "[balance]") {
 // the preview moves the support before the lift-off; a person in the air leaves the support on
 // the foot the CoM is most over.
 
-namespace {
-
-/// Two 0.2 × 0.1 soles side by side, centres at y = ±0.1.
-std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> sideBySide() {
-  std::array<ContactSchedule::Corners, ContactSchedule::kMaxFeet> soles{};
-  for (int f = 0; f < 2; ++f)
-    for (int c = 0; c < 4; ++c)
-      soles[std::size_t(f)][std::size_t(c)] =
-          Eigen::Vector2d(c & 1 ? 0.1 : -0.1, (f == 0 ? 0.1 : -0.1) + (c & 2 ? 0.05 : -0.05));
-  return soles;
-}
-
-}  // namespace
-
 TEST_CASE("Contact schedule: lift-offs wait for the weight", "[balance]") {
-  const auto soles = sideBySide();
+  const auto soles = test::sideBySideSoles();
   const Eigen::Vector2d middle(0, 0), overRight(0, -0.1), overLeft(0, 0.1);
   const bool both[] = {true, true}, rightOnly[] = {false, true}, leftOnly[] = {true, false},
              none[] = {false, false};
@@ -693,7 +679,7 @@ TEST_CASE("Contact schedule: steps to turn and pivots", "[balance]") {
   // ground pivots at pivotRate once beyond pivotStart: on the person's foot towards its heading,
   // with the person in the air towards the base's (the hip's twist; a leg swung round is no
   // turn), never through the person's swing of that foot, and never with pivots off.
-  const auto soles = sideBySide();
+  const auto soles = test::sideBySideSoles();
   const Eigen::Vector2d middle(0, 0), overRight(0, -0.1), overLeft(0, 0.1);
   const bool both[] = {true, true}, leftOnly[] = {true, false}, rightOnly[] = {false, true},
              none[] = {false, false};
@@ -1151,9 +1137,7 @@ PitchOnlyRun pitchOnlyRun(const Motion& motion, const std::string& freeAxis) {
   MappingFile file = loadMapping((test::sourceDir() / "configs/retarget_humanoid.yaml").string());
   for (MappingFile::Foot& foot : file.feet) foot.freeAxis = freeAxis;
   const LinkMap map = resolveMapping(file, model, motion);
-  std::vector<SoleRectangle> soles;
-  for (const MappingFile::Foot& f : file.feet)
-    soles.push_back({model.frameIndex(f.frame), f.length, f.width, f.offset});
+  const std::vector<SoleRectangle> soles = test::solesOf(model, file);
   MotionQuality quality(model, QualitySetup::from(model, map, soles));
   OfflineOptions o;
   o.contacts = o.balance = true;
@@ -1387,9 +1371,7 @@ TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz on
   const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
   const Motion motion = readBvh((test::sharedData() / "motions/bvh/10_02_daz.bvh").string());
   const LinkMap map = resolveMapping(file, model, motion);
-  std::vector<SoleRectangle> soles;
-  for (const MappingFile::Foot& f : file.feet)
-    soles.push_back({model.frameIndex(f.frame), f.length, f.width, f.offset});
+  const std::vector<SoleRectangle> soles = test::solesOf(model, file);
   const QualitySetup setup = QualitySetup::from(model, map, soles);
   struct Run {
     double error;

@@ -2,6 +2,7 @@
 // the robot's posture by forward kinematics of the hand and hip frames (and, on the shared
 // clips, by quality/'s crossing figures), not by the constraint's own rows.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -111,8 +112,8 @@ OrderRun reachFor(const Model& model, const Eigen::VectorXd& target, bool ordere
       run.allocations += counter.count() - before;
     }
     // What the constraint reports is the separation at the step's start, ordered or not.
-    run.reportedOff = std::max(run.reportedOff,
-                               std::abs(rt.constraint<LimbOrder>().separation(0) - start));
+    run.reportedOff =
+        std::max(run.reportedOff, std::abs(rt.constraint<LimbOrder>().separation(0) - start));
     const double d = handSeparation(model, rt.basePose(), rt.jointPositions());
     start = d;
     run.leastSeparation = std::min(run.leastSeparation, d);
@@ -239,4 +240,130 @@ TEST_CASE("Limb order: iCub's hands on CMU 13_26 no longer cross", "[limb_order]
   CHECK(crossedOn == 0);
   CHECK(on.notOk == 0);
   CHECK(on.meanOverLinks() < off.meanOverLinks() + 0.1 / deg);
+}
+
+// ------------------------------------------------------------------ crossed feet on the ground
+// What it guards: two feet held down cannot part (LimbOrder leaves them be), so the contact
+// schedule keeps them from getting there and steps them apart: a swing foot the host says is
+// across the other (mayLand false) stays in the air while the other is down, for
+// maxLandingHold at most, and lands at once when apart; feet held down across each other for
+// partingDelay step apart (the foot the CoM is least over, off the support even when the
+// other lifts soon), land once apart, and a step that could not part them is not repeated
+// until the feet have been apart.
+
+TEST_CASE("Contact schedule: crossed feet part in the air, not on the ground", "[limb_order]") {
+  const auto soles = test::sideBySideSoles();
+  const Eigen::Vector2d overLeft(0, 0.1), nearerLeft(0, 0.04);
+  const bool both[] = {true, true}, leftOnly[] = {true, false};
+  const bool crossed[] = {false, false}, apart[] = {true, true};
+  const ContactSchedule::Turns none;
+  const double dt = 0.01;
+  SECTION("a swing foot across the other waits in the air, then lands") {
+    ContactScheduleOptions options;
+    ContactSchedule schedule(2, options);
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), dt, nullptr, &none, apart);
+    REQUIRE(!schedule.contact(1));  // the right foot swings
+    int held = 0;
+    while (!schedule.contact(1) && held < 100) {
+      schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, crossed);
+      held += !schedule.contact(1);
+    }
+    CHECK(held == Approx(options.maxLandingHold / dt).margin(1));  // ... at most maxLandingHold
+    CHECK(schedule.delayedTouchdowns() == 1);
+    // Apart, it lands at once.
+    schedule.update(leftOnly, nullptr, overLeft, soles.data(), dt, nullptr, &none, apart);
+    REQUIRE(!schedule.contact(1));
+    schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, crossed);
+    CHECK(!schedule.contact(1));
+    schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, apart);
+    CHECK(schedule.contact(1));
+    CHECK(schedule.delayedTouchdowns() == 2);
+  }
+  SECTION("feet held down across each other step apart") {
+    ContactScheduleOptions options;
+    ContactSchedule schedule(2, options);
+    const int delay = int(std::ceil(options.partingDelay / dt));
+    for (int k = 0; k < delay - 1; ++k)
+      schedule.update(both, nullptr, nearerLeft, soles.data(), dt, nullptr, &none, crossed);
+    CHECK(schedule.partingSteps() == 0);  // not before partingDelay
+    schedule.update(both, nullptr, nearerLeft, soles.data(), dt, nullptr, &none, crossed);
+    schedule.update(both, nullptr, nearerLeft, soles.data(), dt, nullptr, &none, crossed);
+    REQUIRE(schedule.partingSteps() == 1);
+    CHECK(schedule.turning(1));  // the foot the CoM is least over
+    CHECK(!schedule.turning(0));
+    CHECK(schedule.contact(1));   // waits for the weight ...
+    CHECK(!schedule.support(1));  // ... off the support
+    // The person's left lifts soon: the stepping foot stays off the support all the same.
+    const bool leftSoon[] = {true, false};
+    schedule.update(both, leftSoon, nearerLeft, soles.data(), dt, nullptr, &none, crossed);
+    CHECK(schedule.support(0));
+    CHECK(!schedule.support(1));
+    schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, crossed);
+    CHECK(!schedule.contact(1));  // lifted once the CoM is over the left foot
+    schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, crossed);
+    CHECK((schedule.turning(1) && !schedule.contact(1)));  // in the air while crossed
+    schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, apart);
+    CHECK((!schedule.turning(1) && schedule.contact(1)));  // apart: down
+    CHECK(schedule.turnSteps() == 0);
+  }
+  SECTION("a step that cannot part them is not repeated until they are apart") {
+    ContactScheduleOptions options;
+    ContactSchedule schedule(2, options);
+    for (int k = 0; k < 300; ++k)  // crossed for 3 s, the CoM over the left throughout
+      schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, crossed);
+    CHECK(schedule.partingSteps() == 1);
+    CHECK(schedule.contact(1));  // down after turnTimeout and maxLandingHold
+    schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, apart);
+    for (int k = 0; k < 20; ++k)
+      schedule.update(both, nullptr, overLeft, soles.data(), dt, nullptr, &none, crossed);
+    CHECK(schedule.partingSteps() == 2);
+  }
+  SECTION("not crossed: a step to turn counts for the support when the other lifts soon") {
+    ContactSchedule schedule(2);
+    ContactSchedule::Turns turned;
+    turned.feet[1] = 0.6;  // the right foot's heading 34 degrees behind: a step to turn
+    const bool leftSoon[] = {true, false};
+    schedule.update(both, leftSoon, nearerLeft, soles.data(), dt, nullptr, &turned, apart);
+    REQUIRE(schedule.turning(1));
+    CHECK((schedule.support(0) && schedule.support(1)));
+    CHECK(schedule.partingSteps() == 0);
+  }
+}
+
+TEST_CASE("Limb order: Atlas's feet on CMU 10_02_daz part before they land", "[limb_order][data]") {
+  // Guards the touchdown held back while the swing foot is across the other, and the support
+  // that leaves a stepping foot while the feet are crossed, measured by quality/'s crossing
+  // count from the written postures. The person kicks across the body (the feet cross, which
+  // the robot follows), then uncrosses while Atlas waits for its weight; its foot then landed
+  // across the other and both were held there, crossed on 137 frames where the person's were
+  // 1-34 cm apart. Measured now: 39 (the wait for the weight, before the foot can lift).
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping Atlas");
+    return;
+  }
+  const Model model = loadUrdf(
+      (test::sharedData() / "robots/atlas/atlas_convex_hull.urdf").string(), Base::Floating);
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/atlas.yaml").string());
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/10_02_daz.bvh").string());
+  const LinkMap map = resolveMapping(file, model, motion);
+  const std::vector<SoleRectangle> soles = test::solesOf(model, file);
+  MotionQuality quality(model, QualitySetup::from(model, map, soles));
+  OfflineOptions o;
+  o.contacts = true;
+  o.balance = true;
+  const RetargetingSummary s = retargetMotion<LogMap>(
+      model, file, map, motion, 0.0,
+      [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& q, const Eigen::VectorXd&,
+          const FrameEvents& events) { quality.add(f.time, base, q, f, events.recovered); },
+      o);
+  const ClipQuality q = quality.clip();
+  std::printf(
+      "Atlas 10_02_daz with balance: feet crossed on %ld frames; %ld touchdowns held back, %ld "
+      "steps to part; %.3f deg; skating %.1f mm; supported %ld of %ld\n",
+      q.feetCrossed, s.delayedTouchdowns, s.partingSteps, s.meanOverLinks() * 180 / kPi,
+      1000 * q.skate, q.supported, q.frames);
+  CHECK(s.delayedTouchdowns >= 1);
+  CHECK(q.feetCrossed < 60);
+  CHECK(q.supported == q.frames);
+  CHECK(q.skate < 0.002);
 }

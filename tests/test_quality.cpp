@@ -221,9 +221,7 @@ struct Standing {
     Data data(model);
     forwardKinematics(model, data, Pose{}, s);
     base.p.z() = -updateFramePlacement(model, data, model.frameIndex("l_sole")).p.z();
-    std::vector<SoleRectangle> soles;
-    for (const MappingFile::Foot& f : file.feet)
-      soles.push_back({model.frameIndex(f.frame), f.length, f.width, f.offset});
+    const std::vector<SoleRectangle> soles = test::solesOf(model, file);
     setup = QualitySetup::from(model, map, soles);
   }
 };
@@ -329,9 +327,7 @@ TEST_CASE("Quality: the figures from the written CSV equal those from memory", "
   const MappingFile file = loadMapping((test::sourceDir() / "configs/icub.yaml").string());
   const Motion motion = readBvh((test::sharedData() / "motions/bvh/02_01.bvh").string());
   const LinkMap map = resolveMapping(file, model, motion);
-  std::vector<SoleRectangle> soles;
-  for (const MappingFile::Foot& f : file.feet)
-    soles.push_back({model.frameIndex(f.frame), f.length, f.width, f.offset});
+  const std::vector<SoleRectangle> soles = test::solesOf(model, file);
   const QualitySetup setup = QualitySetup::from(model, map, soles);
   MotionQuality memory(model, setup);
   std::ostringstream csv;

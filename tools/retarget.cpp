@@ -148,9 +148,10 @@ int run(const RunOptions& options) {
     std::printf(
         "  weight shifts: %ld lift-offs waited for the CoM to be over the other foot (longest "
         "%.2f s), %ld lifted before it was; %ld steps to turn a foot, %ld pivots on one; %ld "
-        "flights of the person bridged on the foot they land on\n",
+        "flights of the person bridged on the foot they land on; %ld touchdowns waited for "
+        "the foot to part from the other, %ld steps to part crossed feet\n",
         summary.delayedLiftOffs, summary.longestHold, summary.forcedLiftOffs, summary.turnSteps,
-        summary.pivots, summary.bridgedFlights);
+        summary.pivots, summary.bridgedFlights, summary.delayedTouchdowns, summary.partingSteps);
   if (o.offline.basePosition)
     std::printf("  base: follows the pelvis, scaled by the leg-length ratio %.3f\n",
                 summary.baseScale);

@@ -6,7 +6,11 @@
 // over the remaining foot, and the support constraint then cannot hold.
 //
 // What the schedule does, per foot and per tick:
-//  - touchdown follows the person at once (FootContact then puts the sole flat on the ground);
+//  - touchdown follows the person at once (FootContact then puts the sole flat on the ground),
+//    but for a foot the host says may not land yet (`mayLand`: a swing foot across the other
+//    where the person's are on their sides), which stays in the air while another foot is on
+//    the ground, for `maxLandingHold` at most: landed across, a foot held down with the other
+//    can no longer part from it (the held count too);
 //  - a lift-off waits for the weight: the foot stays on the ground, no longer counted for the
 //    CoM, until the CoM is over the remaining feet (by `clearance`), then lifts; a foot held
 //    longer than `maxHold` lifts anyway (the hold is counted);
@@ -23,6 +27,12 @@
 //    turn waits for `turnStart` beyond it, so that an unreachable heading is not stepped for
 //    again and again. While it waits for the weight, the other foot lifting ends it (the foot
 //    stays down); after `maxHold` it lifts anyway, as any lift-off.
+//  - a step to part: feet held down across each other where the person's are on their sides
+//    (`mayLand` false: a foot that landed there after its wait, or two feet that crossed in a
+//    turn) cannot part on the ground. Once they have been so for `partingDelay`, both bearing
+//    the person's weight, the foot the CoM is least over steps as a step to turn does, and
+//    lands once the feet are apart (or after turnTimeout). One that could not part them stops
+//    the next until the feet are apart again.
 //  - a pivot: a foot that bears the weight alone cannot step, and a person spinning on one foot
 //    pivots on it, or turns in the air (a robot does not jump: the foot it stays on turns).
 //    The robot's only foot on the ground, on the person's foot or with the person in the air (not
@@ -58,11 +68,16 @@ struct ContactScheduleOptions {
   double clearance = 0.005;  // m: how far inside the remaining support the CoM must be to lift
   // s: a lift-off waits at most this long for the weight (the last foot's waits however long)
   double maxHold = 1.0;
+  // s: a touchdown the host holds back (mayLand) waits at most this long. A foot crossed 20 cm
+  // over the other parts from it in 0.1 s at LimbOrder's 2 m/s.
+  double maxLandingHold = 0.3;
   // A step to turn: starts at this heading error (rad), lands within turnEnd of the target, or
   // after turnTimeout (s) in the air.
   double turnStart = 25.0 * kPi / 180.0;
   double turnEnd = 5.0 * kPi / 180.0;
   double turnTimeout = 0.5;
+  // s: how long feet stay down across each other (mayLand) before one steps to part them
+  double partingDelay = 0.1;
   // rad. At 45° iCub pivoted (and skated 39 and 22 mm) on CMU 05_14_daz and 13_26, which it
   // follows without a pivot (0.2 mm) with 0.3° more error; on 131_03 Atlas's steps not Ok
   // went 1046 at 45°, 0 at 60°, 5 at 75° (iCub's 2), 1061 at 90°.
@@ -86,8 +101,9 @@ class ContactSchedule {
       : feet_(feet), options_(options) {
     if (feet < 0 || feet > kMaxFeet)
       throw Error("ContactSchedule: between 0 and " + std::to_string(kMaxFeet) + " feet");
-    if (!(options.clearance >= 0.0) || !(options.maxHold >= 0.0))
-      throw Error("ContactSchedule: clearance and maxHold must be >= 0");
+    if (!(options.clearance >= 0.0) || !(options.maxHold >= 0.0) ||
+        !(options.maxLandingHold >= 0.0))
+      throw Error("ContactSchedule: clearance, maxHold and maxLandingHold must be >= 0");
     if (!(options.turnEnd >= 0.0) || !(options.turnStart > options.turnEnd) ||
         !(options.turnTimeout >= 0.0) || !(options.pivotStart > options.turnEnd) ||
         !(options.pivotRate >= 0.0))
@@ -103,21 +119,31 @@ class ContactSchedule {
   /// all are). A foot in contact but not yet grounded is landing: FootContact is putting it
   /// down, and until it is there it neither supports the CoM nor lets another foot lift.
   /// `turns` (nullptr: no steps to turn, no pivots): how far the feet are behind the person's
-  /// headings.
+  /// headings. `mayLand[i]` false (nullptr: all may): foot i, in the air, stays there though
+  /// the person's is down (see the header).
   void update(const bool* personStance, const bool* liftingSoon, const Eigen::Vector2d& com,
               const Corners* soles, double dt, const bool* grounded = nullptr,
-              const Turns* turns = nullptr) noexcept {
+              const Turns* turns = nullptr, const bool* mayLand = nullptr) noexcept {
     held_ = 0;
     for (int i = 0; i < feet_; ++i)
       grounded_[static_cast<std::size_t>(i)] = grounded == nullptr || grounded[i];
     if (turns) updateTurnSteps(personStance, turns->feet.data(), dt);
+    if (turns && mayLand) updatePartingSteps(personStance, mayLand, com, soles, dt);
     for (int i = 0; i < feet_; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
       if (personStance[i] && !turning_[k]) {
+        if (!contact_[k] && mayLand && !mayLand[i] && anyOtherOnGround(i) &&
+            landingHold_[k] < options_.maxLandingHold) {
+          if (landingHold_[k] == 0.0) ++delayedTouchdowns_;
+          landingHold_[k] += dt;
+          continue;
+        }
         contact_[k] = true;
         holding_[k] = 0.0;
+        landingHold_[k] = 0.0;
         continue;
       }
+      landingHold_[k] = 0.0;
       if (!contact_[k]) continue;
       // The person lifted foot i: lift the robot's when the CoM is over the other feet. The
       // last foot on the ground waits for another to touch down (a robot does not fly: the
@@ -138,14 +164,21 @@ class ContactSchedule {
       ++held_;
     }
     // The CoM's support: feet on the ground that bear the person's weight and are not about to
-    // lift; if none, those that bear the person's weight; if none (the person in the air), the
-    // foot on the ground the CoM is most over, so that the weight goes somewhere and the others
-    // can lift.
+    // lift; if none and the feet are across each other, those not stepping (the step parts
+    // them, which the person's next lift-off of the other foot must not hold up: on CMU
+    // 10_02_daz a foot stepping to turn waited 0.8 s, crossed over the other, for a weight
+    // that stayed between the feet; taken on every step, iCub on 131_03 left 552 steps not
+    // Ok against 0); then those that bear the person's weight; if none (the person in the
+    // air), the foot on the ground the CoM is most over, so that the weight goes somewhere and
+    // the others can lift.
+    bool crossed = false;
+    for (int i = 0; mayLand && i < feet_; ++i) crossed = crossed || !mayLand[i];
     int supporting = 0;
-    for (int pass = 0; pass < 2 && supporting == 0; ++pass)
+    for (int pass = 0; pass < 3 && supporting == 0; ++pass)
       for (int i = 0; i < feet_; ++i) {
         const std::size_t k = static_cast<std::size_t>(i);
-        const bool soon = pass == 0 && ((liftingSoon && liftingSoon[i]) || turning_[k]);
+        const bool soon = (pass == 0 && liftingSoon && liftingSoon[i]) ||
+                          (turning_[k] && (pass == 0 || (pass == 1 && crossed)));
         support_[k] = onGround(i) && personStance[i] && !soon;
         supporting += support_[k];
       }
@@ -175,11 +208,15 @@ class ContactSchedule {
   int held() const { return held_; }
   /// Lift-offs delayed so far, lifted before the CoM was over (after maxHold), longest hold (s).
   long delayedLiftOffs() const { return delayedLiftOffs_; }
+  /// Touchdowns held back (mayLand) so far.
+  long delayedTouchdowns() const { return delayedTouchdowns_; }
   long forcedLiftOffs() const { return forcedLiftOffs_; }
   double longestHold() const { return longestHold_; }
   /// Whether foot i is stepping to turn, and the steps to turn taken so far.
   bool turning(int foot) const { return turning_[static_cast<std::size_t>(foot)]; }
   long turnSteps() const { return turnSteps_; }
+  /// Steps taken to part feet held down across each other, so far.
+  long partingSteps() const { return partingSteps_; }
   /// The turn (rad) foot i pivots by on this tick (0 unless it pivots), and the pivots so far.
   double pivotTurn(int foot) const { return pivotTurn_[static_cast<std::size_t>(foot)]; }
   long pivots() const { return pivots_; }
@@ -189,6 +226,7 @@ class ContactSchedule {
   void updateTurnSteps(const bool* personStance, const double* turns, double dt) noexcept {
     for (int i = 0; i < feet_; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
+      if (parting_[k]) continue;  // a step to part (updatePartingSteps)
       const double turn = std::isfinite(turns[i]) ? turns[i] : 0.0;
       bool othersDown = false, othersFree = true;  // another foot to stand on, none turning
       for (int j = 0; j < feet_; ++j) {
@@ -220,6 +258,50 @@ class ContactSchedule {
         ++turnSteps_;
       }
     }
+  }
+
+  /// Starts and ends the steps to part crossed feet (see the header).
+  void updatePartingSteps(const bool* personStance, const bool* mayLand, const Eigen::Vector2d& com,
+                          const Corners* soles, double dt) noexcept {
+    bool crossed = false;
+    for (int i = 0; i < feet_; ++i) crossed = crossed || !mayLand[i];
+    if (!crossed) partingFailed_ = false;
+    for (int i = 0; i < feet_; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      if (!parting_[k]) continue;
+      bool othersDown = false;
+      for (int j = 0; j < feet_; ++j)
+        othersDown = othersDown || (j != i && onGround(j) && personStance[j]);
+      // The person lifts this foot (their step now), or the other before this one could lift.
+      if (!personStance[i] || (contact_[k] && !othersDown)) {
+        parting_[k] = turning_[k] = false;
+        continue;
+      }
+      if (contact_[k]) continue;  // waiting for the weight
+      inAir_[k] += dt;
+      if (!crossed || inAir_[k] >= options_.turnTimeout) {
+        partingFailed_ = crossed;
+        parting_[k] = turning_[k] = false;  // lands on this update
+      }
+    }
+    crossedFor_ = crossed ? crossedFor_ + dt : 0.0;
+    if (feet_ < 2 || !crossed || partingFailed_ || crossedFor_ < options_.partingDelay) return;
+    int step = -1;
+    double least = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < feet_; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      if (!onGround(i) || !personStance[i] || turning_[k]) return;
+      const double c = clearanceInside([i](int j) { return j == i; }, com, soles);
+      if (c < least) {
+        least = c;
+        step = i;
+      }
+    }
+    if (step < 0) return;
+    parting_[std::size_t(step)] = turning_[std::size_t(step)] = true;
+    inAir_[std::size_t(step)] = 0.0;
+    crossedFor_ = 0.0;
+    ++partingSteps_;
   }
 
   /// Starts, steps and ends the pivots (see the header).
@@ -279,15 +361,20 @@ class ContactSchedule {
   std::array<bool, kMaxFeet> contact_{true, true, true, true}, support_{true, true, true, true};
   std::array<bool, kMaxFeet> grounded_{true, true, true, true};
   std::array<double, kMaxFeet> holding_{};
-  std::array<bool, kMaxFeet> turning_{};     // stepping to turn
-  std::array<double, kMaxFeet> inAir_{};     // s in the air on a step to turn
-  std::array<double, kMaxFeet> residual_{};  // rad: the heading a step to turn left unreached
+  std::array<double, kMaxFeet> landingHold_{};  // s a touchdown has been held back
+  std::array<bool, kMaxFeet> turning_{};        // stepping to turn
+  std::array<double, kMaxFeet> inAir_{};        // s in the air on a step to turn
+  std::array<double, kMaxFeet> residual_{};     // rad: the heading a step to turn left unreached
   long turnSteps_ = 0;
+  std::array<bool, kMaxFeet> parting_{};  // stepping to part crossed feet (turning_ too)
+  double crossedFor_ = 0.0;               // s the feet have been across each other
+  bool partingFailed_ = false;            // a step to part left them crossed
+  long partingSteps_ = 0;
   std::array<bool, kMaxFeet> pivoting_{};
   std::array<double, kMaxFeet> pivotTurn_{};  // rad: this tick's
   long pivots_ = 0;
   int held_ = 0;
-  long delayedLiftOffs_ = 0, forcedLiftOffs_ = 0;
+  long delayedLiftOffs_ = 0, forcedLiftOffs_ = 0, delayedTouchdowns_ = 0;
   double longestHold_ = 0.0;
 };
 

@@ -99,6 +99,10 @@ struct RetargetingSummary {
   // that lifted after the longest hold anyway, and the longest delay (s).
   long delayedLiftOffs = 0, forcedLiftOffs = 0;
   double longestHold = 0;
+  // With balance: touchdowns held back while the landing foot was across the other where the
+  // person's feet are on their sides (it parts in the air first), and steps taken to part feet
+  // held down across each other.
+  long delayedTouchdowns = 0, partingSteps = 0;
   // With balance: steps taken to turn a foot the person turned on the ground, pivots, and
   // flights of the person bridged on the foot they land on (FlightBridge), and the frames
   // (indices into the motion) bridged.

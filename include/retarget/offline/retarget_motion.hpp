@@ -89,7 +89,9 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     FrameEvents events;
     const double interval = k > 0 ? frame.time - motion.frames[k - 1].time : 0.0;
     if (k > 0) {
-      robotFeet.update(k, rt, data, feet.soles, feet.links, interval);
+      FeetFlags mayLand;
+      mayLand.fill(!limbs.feetOutOfOrder(rt, k));
+      robotFeet.update(k, rt, data, feet.soles, feet.links, interval, &mayLand);
       robotFeet.applyTo(rt, k);
       limbs.applyTo(rt, k, offline.contacts && bothFeetDown(rt.template constraint<FootContact>()));
       stepper.step(rt, motion.frames[k - 1], frame, FrameStepper::substepsAt(interval, stepRate),
@@ -135,8 +137,10 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
   }
   sum.delayedLiftOffs = robotFeet.schedule().delayedLiftOffs();
   sum.forcedLiftOffs = robotFeet.schedule().forcedLiftOffs();
+  sum.delayedTouchdowns = robotFeet.schedule().delayedTouchdowns();
   sum.longestHold = robotFeet.schedule().longestHold();
   sum.turnSteps = robotFeet.schedule().turnSteps();
+  sum.partingSteps = robotFeet.schedule().partingSteps();
   sum.pivots = robotFeet.schedule().pivots();
   sum.bridgedFlights = person.bridgedFlights;
   for (std::size_t k = 0; k < person.stance.size(); ++k)

@@ -187,6 +187,16 @@ struct OfflineLimbs {
     return (at[std::size_t(ends[0])] - at[std::size_t(ends[1])]).dot(lateral) >= 0.0;
   }
 
+  /// Whether frame k finds the robot's feet across each other (closer than LimbOrder's margin
+  /// along its hips, as the last step left them) where the person's are on their sides: a
+  /// swing foot should not land there (ContactSchedule's mayLand), since two feet held down
+  /// cannot part.
+  template <class R>
+  bool feetOutOfOrder(const R& rt, std::size_t k) const {
+    if (feetPair < 0 || untilOrdered[k][std::size_t(feetPair)] > 0.0) return false;
+    return rt.template constraint<LimbOrder>().separation(feetPair) < 0.5 * LimbOrder::kMargin;
+  }
+
   /// A live frame's order (no look-ahead, `retarget stream`): a pair is ordered where the
   /// person's ends are on their sides now.
   template <class R>
