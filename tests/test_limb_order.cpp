@@ -89,10 +89,11 @@ struct OrderRun {
   double reportedOff = 0.0;  // m: LimbOrder::separation against the one measured here
 };
 
-OrderRun reachFor(const Model& model, const Eigen::VectorXd& target, bool ordered) {
+OrderRun reachFor(const Model& model, const Eigen::VectorXd& target, bool ordered,
+                  double margin = LimbOrder::kMargin) {
   const LinkMap map = test::selfMap(model);
   LimbOrder order(model, "l_upper_leg", "r_upper_leg");
-  order.addPair(model, "l_hand", "r_hand");
+  order.addPair(model, "l_hand", "r_hand", margin);
   order.setOrdered(0, ordered);
   Ordered rt(model, map, RetargeterOptions{}, JointPositionLimits(model),
              JointVelocityLimits(model), order);
@@ -145,6 +146,12 @@ TEST_CASE("Limb order: hands reaching across each other stop at the margin", "[l
   CHECK(kept.allocations == 0);
   CHECK(kept.reportedOff < 1e-12);
   CHECK(free.reportedOff < 1e-12);
+  // A pair's own margin (the offline loop's feet without contacts) is held as the default is.
+  const double wide = 0.03;
+  const OrderRun apart = reachFor(model, target, true, wide);
+  CHECK(apart.ok == 400);
+  CHECK(apart.leastSeparation > wide - 1.5e-3);
+  CHECK(apart.finalSeparation < wide + 2e-3);
 }
 
 TEST_CASE("Limb order: the row is the separation's rate, by finite differences", "[limb_order]") {
@@ -194,6 +201,7 @@ TEST_CASE("Limb order: set-up errors name the frame", "[limb_order]") {
   CHECK_THROWS_WITH(LimbOrder(model, "l_upper_leg", "r_thigh"), Catch::Contains("r_thigh"));
   LimbOrder order(model, "l_upper_leg", "r_upper_leg");
   CHECK_THROWS_WITH(order.addPair(model, "l_hand", "r_palm"), Catch::Contains("r_palm"));
+  CHECK_THROWS_WITH(order.addPair(model, "l_hand", "r_hand", -0.01), Catch::Contains("margin"));
   order.addPair(model, "l_hand", "r_hand");
   order.addPair(model, "l_foot", "r_foot");
   CHECK_THROWS_WITH(order.addPair(model, "l_hand", "r_hand"), Catch::Contains("at most 2"));
@@ -330,6 +338,28 @@ TEST_CASE("Contact schedule: crossed feet part in the air, not on the ground", "
   }
 }
 
+namespace {
+
+/// A shared clip onto Atlas with its configs/ mapping, measured by quality/ from the written
+/// postures; `summary` receives the loop's own counts.
+ClipQuality atlasQuality(const std::string& clip, const OfflineOptions& options,
+                         RetargetingSummary& summary) {
+  const Model model = loadUrdf(
+      (test::sharedData() / "robots/atlas/atlas_convex_hull.urdf").string(), Base::Floating);
+  const MappingFile file = loadMapping((test::sourceDir() / "configs/atlas.yaml").string());
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh" / (clip + ".bvh")).string());
+  const LinkMap map = resolveMapping(file, model, motion);
+  MotionQuality quality(model, QualitySetup::from(model, map, test::solesOf(model, file)));
+  summary = retargetMotion<LogMap>(
+      model, file, map, motion, 0.0,
+      [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& q, const Eigen::VectorXd&,
+          const FrameEvents& events) { quality.add(f.time, base, q, f, events.recovered); },
+      options);
+  return quality.clip();
+}
+
+}  // namespace
+
 TEST_CASE("Limb order: Atlas's feet on CMU 10_02_daz part before they land", "[limb_order][data]") {
   // Guards the touchdown held back while the swing foot is across the other, and the support
   // that leaves a stepping foot while the feet are crossed, measured by quality/'s crossing
@@ -341,22 +371,11 @@ TEST_CASE("Limb order: Atlas's feet on CMU 10_02_daz part before they land", "[l
     WARN("../shared/data is absent: skipping Atlas");
     return;
   }
-  const Model model = loadUrdf(
-      (test::sharedData() / "robots/atlas/atlas_convex_hull.urdf").string(), Base::Floating);
-  const MappingFile file = loadMapping((test::sourceDir() / "configs/atlas.yaml").string());
-  const Motion motion = readBvh((test::sharedData() / "motions/bvh/10_02_daz.bvh").string());
-  const LinkMap map = resolveMapping(file, model, motion);
-  const std::vector<SoleRectangle> soles = test::solesOf(model, file);
-  MotionQuality quality(model, QualitySetup::from(model, map, soles));
   OfflineOptions o;
   o.contacts = true;
   o.balance = true;
-  const RetargetingSummary s = retargetMotion<LogMap>(
-      model, file, map, motion, 0.0,
-      [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& q, const Eigen::VectorXd&,
-          const FrameEvents& events) { quality.add(f.time, base, q, f, events.recovered); },
-      o);
-  const ClipQuality q = quality.clip();
+  RetargetingSummary s;
+  const ClipQuality q = atlasQuality("10_02_daz", o, s);
   std::printf(
       "Atlas 10_02_daz with balance: feet crossed on %ld frames; %ld touchdowns held back, %ld "
       "steps to part; %.3f deg; skating %.1f mm; supported %ld of %ld\n",
@@ -366,4 +385,21 @@ TEST_CASE("Limb order: Atlas's feet on CMU 10_02_daz part before they land", "[l
   CHECK(q.feetCrossed < 60);
   CHECK(q.supported == q.frames);
   CHECK(q.skate < 0.002);
+}
+
+TEST_CASE("Limb order: Atlas's feet on CMU 05_06 stay apart through a jump", "[limb_order][data]") {
+  // Guards the feet's own margin without contacts, where the loop steps at the clip's rate:
+  // at the hands' 1 cm, the step's linearisation let Atlas's feet cross by up to 3 mm on a
+  // frame of the jumps at 1.9 s (2 frames with its init-map draft), measured by quality/ from
+  // the written postures. 0 now.
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: skipping Atlas");
+    return;
+  }
+  RetargetingSummary s;
+  const ClipQuality q = atlasQuality("05_06", OfflineOptions{}, s);
+  std::printf("Atlas 05_06: feet crossed on %ld frames, hands on %ld\n", q.feetCrossed,
+              q.handsCrossed);
+  CHECK(q.feetCrossed == 0);
+  CHECK(q.handsCrossed == 0);
 }

@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <string>
 
 #include "retarget/constraints/constraint.hpp"
@@ -40,7 +41,7 @@ class LimbOrder {
  public:
   static constexpr bool needsRows = true;
   static constexpr int kMaxPairs = 2;
-  static constexpr double kMargin = 0.01;      // m: the ends' least separation
+  static constexpr double kMargin = 0.01;      // m: the ends' least separation, by default
   static constexpr double kReturnSpeed = 2.0;  // m/s: how fast ends closer than that part
   static constexpr double kDamping = 0.5;      // ξ: the share of the gap one step may close
 
@@ -57,11 +58,15 @@ class LimbOrder {
 
   /// Adds a pair of ends (frames), ordered from the next tick on; returns its index. Set-up;
   /// throws on an unknown frame or beyond kMaxPairs.
-  int addPair(const Model& model, const std::string& left, const std::string& right) {
+  int addPair(const Model& model, const std::string& left, const std::string& right,
+              double margin = kMargin) {
     if (hips_[0] < 0) throw Error("LimbOrder: give the hips before a pair");
     if (count_ == kMaxPairs)
       throw Error("LimbOrder: at most " + std::to_string(kMaxPairs) + " pairs");
-    pairs_[static_cast<std::size_t>(count_)] = {frameOf(model, left), frameOf(model, right), true};
+    if (!(margin >= 0.0) || !std::isfinite(margin))
+      throw Error("LimbOrder: a pair's margin must be finite and >= 0 (m)");
+    pairs_[static_cast<std::size_t>(count_)] = {frameOf(model, left), frameOf(model, right), true,
+                                                0.0, margin};
     return count_++;
   }
   int pairCount() const { return count_; }
@@ -74,6 +79,10 @@ class LimbOrder {
     return true;
   }
   bool ordered(int i) const { return pairs_[static_cast<std::size_t>(i)].ordered; }
+  /// Pair i's least separation (m; 0 for an unknown index).
+  double margin(int i) const {
+    return i >= 0 && i < count_ ? pairs_[static_cast<std::size_t>(i)].margin : 0.0;
+  }
   /// Pair i's separation d (m; < 0: crossed) at the last step's start, ordered or not (0 for
   /// an unknown index or before the first step).
   double separation(int i) const {
@@ -109,7 +118,8 @@ class LimbOrder {
       row_.noalias() = lateral.transpose() * jacobian_;
       row_.noalias() += across.transpose() * hipJacobian_;
       p.A.row(firstRow + i) = -row_;
-      p.b[firstRow + i] = std::max(kDamping * (apart.dot(lateral) - kMargin) / c.dt, -kReturnSpeed);
+      p.b[firstRow + i] =
+          std::max(kDamping * (apart.dot(lateral) - pair.margin) / c.dt, -kReturnSpeed);
     }
   }
 
@@ -118,6 +128,7 @@ class LimbOrder {
     int left = -1, right = -1;
     bool ordered = true;
     double separation = 0.0;  // m, at the last step's start
+    double margin = kMargin;  // m
   };
 
   static int frameOf(const Model& model, const std::string& name) {

@@ -142,6 +142,13 @@ struct OfflineFeet {
 /// ends crossed while the person's did then parts them as the person's part, not after.
 struct OfflineLimbs {
   static constexpr double kPreview = 0.1;  // s
+  // m: the feet's least separation without contacts, where the loop steps at the clip's rate.
+  // At 1 cm, as the hands', Atlas's feet crossed by up to 3 mm on 2 frames of a jump on CMU
+  // 05_06 (a step's linearisation error, the legs swinging fast; 1 frame with its hand-written
+  // file); at 1.5 cm no pair of the shared robots and clips crosses, at 0.03 deg more mean
+  // link error at most. With contacts (960 steps per second) 1 cm holds; 1.5 cm there left
+  // NAO's draft 99 steps of 05_14_daz not Ok against 0.
+  static constexpr double kFeetMargin = 0.015;
   LimbOrder order;
   // Per frame and pair: seconds until the person's ends are on their sides (0: they are; +inf:
   // not again)
@@ -159,7 +166,9 @@ struct OfflineLimbs {
     for (const std::string end : {"Hand", "Foot"}) {
       const MappedLink *l = link("Left" + end), *r = link("Right" + end);
       if (!l || !r) continue;
-      const int pair = order.addPair(model, l->robotLink, r->robotLink);
+      const int pair =
+          order.addPair(model, l->robotLink, r->robotLink,
+                        end == "Foot" && !offline.contacts ? kFeetMargin : LimbOrder::kMargin);
       segments_[static_cast<std::size_t>(pair)] = {l->segment, r->segment};
       if (end == "Foot") feetPair = pair;
     }
@@ -194,7 +203,8 @@ struct OfflineLimbs {
   template <class R>
   bool feetOutOfOrder(const R& rt, std::size_t k) const {
     if (feetPair < 0 || untilOrdered[k][std::size_t(feetPair)] > 0.0) return false;
-    return rt.template constraint<LimbOrder>().separation(feetPair) < 0.5 * LimbOrder::kMargin;
+    return rt.template constraint<LimbOrder>().separation(feetPair) <
+           0.5 * rt.template constraint<LimbOrder>().margin(feetPair);
   }
 
   /// A live frame's order (no look-ahead, `retarget stream`): a pair is ordered where the
@@ -215,7 +225,7 @@ struct OfflineLimbs {
   void applyTo(R& rt, std::size_t k, bool feetHeld) const {
     LimbOrder& o = rt.template constraint<LimbOrder>();
     for (int i = 0; i < o.pairCount(); ++i) {
-      const double behind = std::max(0.0, LimbOrder::kMargin - o.separation(i));
+      const double behind = std::max(0.0, o.margin(i) - o.separation(i));
       const double lead = kPreview + behind / LimbOrder::kReturnSpeed;
       o.setOrdered(i, untilOrdered[k][std::size_t(i)] <= lead && !(i == feetPair && feetHeld));
     }
