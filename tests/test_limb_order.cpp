@@ -253,7 +253,7 @@ TEST_CASE("Limb order: iCub's hands on CMU 13_26 no longer cross", "[limb_order]
 // ------------------------------------------------------------------ crossed feet on the ground
 // What it guards: two feet held down cannot part (LimbOrder leaves them be), so the contact
 // schedule keeps them from getting there and steps them apart: a swing foot the host says is
-// across the other (mayLand false) stays in the air while the other is down, for
+// across the other (feetCrossed) stays in the air while the other is down, for
 // maxLandingHold at most, and lands at once when apart; feet held down across each other for
 // partingDelay step apart (the foot the CoM is least over, off the support even when the
 // other lifts soon), land once apart, and a step that could not part them is not repeated
@@ -263,7 +263,7 @@ TEST_CASE("Contact schedule: crossed feet part in the air, not on the ground", "
   const auto soles = test::sideBySideSoles();
   const Eigen::Vector2d overLeft(0, 0.1), nearerLeft(0, 0.04);
   const bool both[] = {true, true}, leftOnly[] = {true, false};
-  const bool crossed[] = {false, false}, apart[] = {true, true};
+  const bool crossed = true, apart = false;  // ContactSchedule::update's feetCrossed
   const ContactSchedule::Turns none;
   const double dt = 0.01;
   SECTION("a swing foot across the other waits in the air, then lands") {

@@ -7,8 +7,8 @@
 //
 // What the schedule does, per foot and per tick:
 //  - touchdown follows the person at once (FootContact then puts the sole flat on the ground),
-//    but for a foot the host says may not land yet (`mayLand`: a swing foot across the other
-//    where the person's are on their sides), which stays in the air while another foot is on
+//    but while the host says the feet are across each other where the person's are on their
+//    sides (`feetCrossed`), a swing foot stays in the air while another foot is on
 //    the ground, for `maxLandingHold` at most: landed across, a foot held down with the other
 //    can no longer part from it (the held count too);
 //  - a lift-off waits for the weight: the foot stays on the ground, no longer counted for the
@@ -28,7 +28,7 @@
 //    again and again. While it waits for the weight, the other foot lifting ends it (the foot
 //    stays down); after `maxHold` it lifts anyway, as any lift-off.
 //  - a step to part: feet held down across each other where the person's are on their sides
-//    (`mayLand` false: a foot that landed there after its wait, or two feet that crossed in a
+//    (`feetCrossed`: a foot that landed there after its wait, or two feet that crossed in a
 //    turn) cannot part on the ground. Once they have been so for `partingDelay`, both bearing
 //    the person's weight, the foot the CoM is least over steps as a step to turn does, and
 //    lands once the feet are apart (or after turnTimeout). One that could not part them stops
@@ -68,7 +68,7 @@ struct ContactScheduleOptions {
   double clearance = 0.005;  // m: how far inside the remaining support the CoM must be to lift
   // s: a lift-off waits at most this long for the weight (the last foot's waits however long)
   double maxHold = 1.0;
-  // s: a touchdown the host holds back (mayLand) waits at most this long. A foot crossed 20 cm
+  // s: a touchdown held back (feetCrossed) waits at most this long. A foot crossed 20 cm
   // over the other parts from it in 0.1 s at LimbOrder's 2 m/s.
   double maxLandingHold = 0.3;
   // A step to turn: starts at this heading error (rad), lands within turnEnd of the target, or
@@ -76,7 +76,7 @@ struct ContactScheduleOptions {
   double turnStart = 25.0 * kPi / 180.0;
   double turnEnd = 5.0 * kPi / 180.0;
   double turnTimeout = 0.5;
-  // s: how long feet stay down across each other (mayLand) before one steps to part them
+  // s: how long feet stay down across each other (feetCrossed) before one steps to part them
   double partingDelay = 0.1;
   // rad. At 45° iCub pivoted (and skated 39 and 22 mm) on CMU 05_14_daz and 13_26, which it
   // follows without a pivot (0.2 mm) with 0.3° more error; on 131_03 Atlas's steps not Ok
@@ -119,20 +119,20 @@ class ContactSchedule {
   /// all are). A foot in contact but not yet grounded is landing: FootContact is putting it
   /// down, and until it is there it neither supports the CoM nor lets another foot lift.
   /// `turns` (nullptr: no steps to turn, no pivots): how far the feet are behind the person's
-  /// headings. `mayLand[i]` false (nullptr: all may): foot i, in the air, stays there though
-  /// the person's is down (see the header).
+  /// headings. `feetCrossed`: the robot's feet are across each other where the person's are
+  /// not (see the header).
   void update(const bool* personStance, const bool* liftingSoon, const Eigen::Vector2d& com,
               const Corners* soles, double dt, const bool* grounded = nullptr,
-              const Turns* turns = nullptr, const bool* mayLand = nullptr) noexcept {
+              const Turns* turns = nullptr, bool feetCrossed = false) noexcept {
     held_ = 0;
     for (int i = 0; i < feet_; ++i)
       grounded_[static_cast<std::size_t>(i)] = grounded == nullptr || grounded[i];
     if (turns) updateTurnSteps(personStance, turns->feet.data(), dt);
-    if (turns && mayLand) updatePartingSteps(personStance, mayLand, com, soles, dt);
+    if (turns) updatePartingSteps(personStance, feetCrossed, com, soles, dt);
     for (int i = 0; i < feet_; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
       if (personStance[i] && !turning_[k]) {
-        if (!contact_[k] && mayLand && !mayLand[i] && anyOtherOnGround(i) &&
+        if (!contact_[k] && feetCrossed && anyOtherOnGround(i) &&
             landingHold_[k] < options_.maxLandingHold) {
           if (landingHold_[k] == 0.0) ++delayedTouchdowns_;
           landingHold_[k] += dt;
@@ -171,14 +171,12 @@ class ContactSchedule {
     // Ok against 0); then those that bear the person's weight; if none (the person in the
     // air), the foot on the ground the CoM is most over, so that the weight goes somewhere and
     // the others can lift.
-    bool crossed = false;
-    for (int i = 0; mayLand && i < feet_; ++i) crossed = crossed || !mayLand[i];
     int supporting = 0;
     for (int pass = 0; pass < 3 && supporting == 0; ++pass)
       for (int i = 0; i < feet_; ++i) {
         const std::size_t k = static_cast<std::size_t>(i);
         const bool soon = (pass == 0 && liftingSoon && liftingSoon[i]) ||
-                          (turning_[k] && (pass == 0 || (pass == 1 && crossed)));
+                          (turning_[k] && (pass == 0 || (pass == 1 && feetCrossed)));
         support_[k] = onGround(i) && personStance[i] && !soon;
         supporting += support_[k];
       }
@@ -208,7 +206,7 @@ class ContactSchedule {
   int held() const { return held_; }
   /// Lift-offs delayed so far, lifted before the CoM was over (after maxHold), longest hold (s).
   long delayedLiftOffs() const { return delayedLiftOffs_; }
-  /// Touchdowns held back (mayLand) so far.
+  /// Touchdowns held back (feetCrossed) so far.
   long delayedTouchdowns() const { return delayedTouchdowns_; }
   long forcedLiftOffs() const { return forcedLiftOffs_; }
   double longestHold() const { return longestHold_; }
@@ -261,10 +259,8 @@ class ContactSchedule {
   }
 
   /// Starts and ends the steps to part crossed feet (see the header).
-  void updatePartingSteps(const bool* personStance, const bool* mayLand, const Eigen::Vector2d& com,
+  void updatePartingSteps(const bool* personStance, bool crossed, const Eigen::Vector2d& com,
                           const Corners* soles, double dt) noexcept {
-    bool crossed = false;
-    for (int i = 0; i < feet_; ++i) crossed = crossed || !mayLand[i];
     if (!crossed) partingFailed_ = false;
     for (int i = 0; i < feet_; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);

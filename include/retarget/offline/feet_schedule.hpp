@@ -163,12 +163,12 @@ class RobotFeet {
   /// Frame k's schedule from the robot's posture before the step (`rt`'s base and joints) and
   /// the feet's target headings (its last targets: of the frame before); `data` is a workspace,
   /// `footLinks[i]` the mapped link of foot i (its target gives the sole's heading; −1: none,
-  /// no step to turn for that foot); `mayLand` (nullptr: every foot may) the feet whose
-  /// touchdown is not held back (ContactSchedule::update).
+  /// no step to turn for that foot); `feetCrossed`, the robot's feet across each other where
+  /// the person's are not (ContactSchedule::update).
   template <class R>
   void update(std::size_t k, const R& rt, Data& data, const std::vector<Sole>& soles,
               const std::array<int, StanceDetector::kMaxFeet>& footLinks, double interval,
-              const FeetFlags* mayLand = nullptr) {
+              bool feetCrossed = false) {
     if (!scheduled_) return;
     const Model& model = rt.model();
     forwardKinematics(model, data, rt.basePose(), rt.jointPositions());
@@ -202,8 +202,7 @@ class RobotFeet {
           2.0 * kPi);
     }
     schedule_.update(person_.scheduled[k].data(), person_.liftingSoon[k].data(), com.head<2>(),
-                     corners_.data(), interval, grounded.data(), &turns,
-                     mayLand ? mayLand->data() : nullptr);
+                     corners_.data(), interval, grounded.data(), &turns, feetCrossed);
   }
 
   /// The heading of `a`'s x axis less `b`'s, about the vertical, in (−π, π].

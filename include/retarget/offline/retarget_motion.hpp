@@ -89,9 +89,7 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
     FrameEvents events;
     const double interval = k > 0 ? frame.time - motion.frames[k - 1].time : 0.0;
     if (k > 0) {
-      FeetFlags mayLand;
-      mayLand.fill(!limbs.feetOutOfOrder(rt, k));
-      robotFeet.update(k, rt, data, feet.soles, feet.links, interval, &mayLand);
+      robotFeet.update(k, rt, data, feet.soles, feet.links, interval, limbs.feetOutOfOrder(rt, k));
       robotFeet.applyTo(rt, k);
       limbs.applyTo(rt, k, offline.contacts && bothFeetDown(rt.template constraint<FootContact>()));
       stepper.step(rt, motion.frames[k - 1], frame, FrameStepper::substepsAt(interval, stepRate),

@@ -198,7 +198,7 @@ struct OfflineLimbs {
 
   /// Whether frame k finds the robot's feet across each other (closer than LimbOrder's margin
   /// along its hips, as the last step left them) where the person's are on their sides: a
-  /// swing foot should not land there (ContactSchedule's mayLand), since two feet held down
+  /// swing foot should not land there (ContactSchedule's feetCrossed), since two feet held down
   /// cannot part.
   template <class R>
   bool feetOutOfOrder(const R& rt, std::size_t k) const {
