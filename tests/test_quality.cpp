@@ -14,7 +14,9 @@
 #include <rapidcheck/catch.h>
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <optional>
 #include <sstream>
+#include <utility>
 
 #include "retarget/generators/human_motion.hpp"
 #include "retarget/io/bvh.hpp"
@@ -273,6 +275,32 @@ TEST_CASE("Quality: figures on postures whose answer is known", "[quality]") {
     CHECK(q.clip().pointOrEdge == 1);
     CHECK(f.stanceTilt == Approx(5 * kPi / 180).epsilon(1e-9));
     CHECK(f.penetration == Approx(1e-3).epsilon(1e-6));
+  }
+  // A joint's speed is measured against the limit the run enforced: a mapping's
+  // `joint_velocity_limit` replaces the model's (the human models' 1 rad/s placeholders), and a
+  // figure against the model's would count frames the run kept within its limit.
+  SECTION("joint speed against the model's limit, and against a mapping's one-for-all limit") {
+    const int knee = st.model.findVariable("l_knee");
+    REQUIRE(knee >= 0);
+    const double modelLimit = st.model.variable(knee).limits.velocity;
+    REQUIRE(modelLimit > 0);
+    REQUIRE(std::isfinite(modelLimit));
+    const auto speedOf = [&](std::optional<double> limit, double speed) {
+      QualitySetup setup = st.setup;
+      setup.velocityLimit = limit;
+      MotionQuality q(st.model, setup);
+      Eigen::VectorXd s = st.s;
+      for (int k = 0; k < 3; ++k) {
+        s[knee] = 0.2 + speed * 0.01 * k;
+        q.add(0.01 * k, st.base, s, person);
+      }
+      return std::pair{q.frames().back().speedRatio, q.clip().velocityExceeded};
+    };
+    const double speed = 1.5 * modelLimit;
+    CHECK(speedOf(std::nullopt, speed).first == Approx(1.5).epsilon(1e-9));
+    CHECK(speedOf(std::nullopt, speed).second == 2);
+    CHECK(speedOf(3.0 * modelLimit, speed).first == Approx(0.5).epsilon(1e-9));
+    CHECK(speedOf(3.0 * modelLimit, speed).second == 0);
   }
   SECTION("legs crossed by hip roll, the person's not") {
     const int lRoll = st.model.findVariable("l_hip_roll"),

@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,8 @@ namespace retarget {
 
 /// What the figures are measured on: the soles, and for each side the robot frame and person
 /// segment of the hip, the foot and the hand (−1 where the map has none), the base link and the
-/// person's pelvis with the map's rotations between them.
+/// person's pelvis with the map's rotations between them, and the joints' velocity limit where
+/// the run replaced the model's.
 struct QualitySetup {
   struct Pair {
     int robotFrame = -1, segment = -1;
@@ -36,13 +38,17 @@ struct QualitySetup {
   Pair pelvis;
   Matrix3 pelvis_H_R_R = Matrix3::Identity();
   Matrix3 robotWorld_R_humanWorld = Matrix3::Identity();
+  // One velocity limit for every joint (a mapping's `joint_velocity_limit`, which the run
+  // enforced instead of the model's placeholders); unset: each joint's limit in the model.
+  std::optional<double> velocityLimit;
 
   /// From a resolved link map: the links that follow the canonical segments (LeftUpperLeg,
-  /// RightFoot, LeftHand, Pelvis, ...), and the soles given.
-  static QualitySetup from(const Model& model, const LinkMap& map,
-                           std::vector<SoleRectangle> soles) {
+  /// RightFoot, LeftHand, Pelvis, ...), the soles given, and the mapping's velocity limit.
+  static QualitySetup from(const Model& model, const LinkMap& map, std::vector<SoleRectangle> soles,
+                           std::optional<double> velocityLimit = std::nullopt) {
     QualitySetup q;
     q.soles = std::move(soles);
+    q.velocityLimit = velocityLimit;
     q.robotWorld_R_humanWorld = map.robotWorld_R_humanWorld;
     const auto find = [&](const std::string& segment, Matrix3* H_R_R = nullptr) {
       Pair p;
@@ -234,7 +240,7 @@ class MotionQuality {
       if (dt > 0) {
         const Eigen::VectorXd velocity = (joints - previousJoints_) / dt;
         for (int v = 0; v < n; ++v) {
-          const double limit = model_.variable(v).limits.velocity;
+          const double limit = setup_.velocityLimit.value_or(model_.variable(v).limits.velocity);
           if (!(limit > 0) || !std::isfinite(limit)) continue;
           f.speedRatio = std::max(f.speedRatio, std::abs(velocity[v]) / limit);
           if (previousVelocity_.size() == n && std::abs(velocity[v] - previousVelocity_[v]) > limit)
