@@ -1424,43 +1424,53 @@ TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz on
 // infeasible (391 and 9609 steps not Ok); with steps to turn and pivots every step is Ok
 // (measured: 0 and 0) and the robot follows the person closer. --no-pivot brings the failure
 // back (the test can fail).
-TEST_CASE("Offline loop: feet that turn with the person on CMU clips", "[balance][data]") {
+namespace {
+
+/// One robot and clip of the turning check above (a test case each, so that the two long runs
+/// go in parallel).
+void checkTurning(const char* name, const char* robotFile, const char* clip) {
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: skipping the turning clips");
     return;
   }
-  const auto robots = test::sharedData() / "robots";
-  const std::tuple<const char*, std::filesystem::path, const char*> cases[] = {
-      {"icub", robots / "icub/iCubGazeboV2_5.urdf", "131_03"},
-      {"atlas", robots / "atlas/atlas_convex_hull.urdf", "13_26"}};
-  for (const auto& [name, urdf, clip] : cases) {
-    const MappingFile file =
-        loadMapping((test::sourceDir() / "configs" / (std::string(name) + ".yaml")).string());
-    const Model model = loadUrdf(urdf.string(), Base::Floating);
-    const Motion motion =
-        readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
-    const LinkMap map = resolveMapping(file, model, motion);
-    auto run = [&](bool pivots) {
-      OfflineOptions o;
-      o.contacts = o.balance = true;
-      o.pivots = pivots;
-      return retargetMotion<LogMap>(
-          model, file, map, motion, 0.0,
-          [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o);
-    };
-    const RetargetingSummary on = run(true), off = run(false);
-    std::printf(
-        "%s %s with balance: %ld steps not Ok, %.2f deg, %ld steps to turn, %ld pivots (no "
-        "pivot: %ld not Ok, %.2f deg)\n",
-        name, clip, on.notOk, on.meanOverLinks() * 180 / kPi, on.turnSteps, on.pivots, off.notOk,
-        off.meanOverLinks() * 180 / kPi);
-    INFO(name << " " << clip);
-    CHECK(on.notOk == 0);
-    CHECK(on.pivots > 0);
-    CHECK(off.pivots == 0);
-    CHECK(off.notOk > 100);
-    CHECK(on.meanOverLinks() < off.meanOverLinks() - 5 * kPi / 180);
-  }
+  const MappingFile file =
+      loadMapping((test::sourceDir() / "configs" / (std::string(name) + ".yaml")).string());
+  const Model model =
+      loadUrdf((test::sharedData() / "robots" / robotFile).string(), Base::Floating);
+  const Motion motion =
+      readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
+  const LinkMap map = resolveMapping(file, model, motion);
+  auto run = [&](bool pivots) {
+    OfflineOptions o;
+    o.contacts = o.balance = true;
+    o.pivots = pivots;
+    return retargetMotion<LogMap>(
+        model, file, map, motion, 0.0,
+        [](const HumanFrame&, const Pose&, const Eigen::VectorXd&) {}, o);
+  };
+  const RetargetingSummary on = run(true), off = run(false);
+  std::printf(
+      "%s %s with balance: %ld steps not Ok, %.2f deg, %ld steps to turn, %ld pivots (no "
+      "pivot: %ld not Ok, %.2f deg)\n",
+      name, clip, on.notOk, on.meanOverLinks() * 180 / kPi, on.turnSteps, on.pivots, off.notOk,
+      off.meanOverLinks() * 180 / kPi);
+  CHECK(on.notOk == 0);
+  CHECK(on.pivots > 0);
+  CHECK(off.pivots == 0);
+  CHECK(off.notOk > 100);
+  CHECK(on.meanOverLinks() < off.meanOverLinks() - 5 * kPi / 180);
+}
+
+}  // namespace
+
+TEST_CASE("Offline loop: feet that turn with the person on CMU 131_03 onto iCub",
+          "[balance][data]") {
+  checkTurning("icub", "icub/iCubGazeboV2_5.urdf", "131_03");
+}
+
+TEST_CASE("Offline loop: feet that turn with the person on CMU 13_26 onto Atlas",
+          "[balance][data]") {
+  checkTurning("atlas", "atlas/atlas_convex_hull.urdf", "13_26");
 }
 
 TEST_CASE("Support polygon: convexHull and insideHull against brute force", "[balance]") {
