@@ -173,7 +173,7 @@ TEST_CASE(
       std::vector<SoleRectangle> soles;
       for (const MappingFile::Foot& foot : file.feet)
         soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
-      MotionQuality quality(model, QualitySetup::from(model, map, soles));
+      MotionQuality quality(model, QualitySetup::from(model, map, soles, file.jointVelocityLimit));
       long outside = 0, nonFinite = 0;
       const RetargetingSummary summary = retargetMotion<LogMap>(
           model, file, map, motion, 0.0,
@@ -193,6 +193,10 @@ TEST_CASE(
         CHECK(quality.clip().feetCrossed == 0);
         CHECK(quality.clip().handsCrossed == 0);
       }
+      // The written postures' joint speeds, measured against the limit the run enforced (a
+      // draft's joint_velocity_limit replaces the human models' 1 rad/s placeholders), count
+      // the frames the summary counts from the constraint.
+      CHECK(quality.clip().velocityExceeded == summary.velocityExceeded);
       std::map<std::string, double> perSegment;
       for (std::size_t i = 0; i < map.links.size(); ++i)
         perSegment[map.segments[std::size_t(map.links[i].segment)]] = summary.meanError(int(i));
