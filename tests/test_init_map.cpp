@@ -150,6 +150,47 @@ TEST_CASE("init-map: drafts of third-party robots agree with their hand-written 
   }
 }
 
+TEST_CASE("init-map: per-joint velocity limits count like the draft's one-for-all limit",
+          "[init_map][data]") {
+  // Guards the figures' joint speed against the limits the run enforced, joint by joint: the
+  // human66 draft's `joint_velocity_limit` rewritten as the same limit on every joint, a run on
+  // 02_01 must be the run of the draft, and the written postures' frames faster than a limit
+  // must be the summary's (measured against the model's 1 rad/s placeholders instead: 342 of 0).
+  if (!test::haveSharedData()) {
+    WARN("../shared/data is absent: no human model to draft");
+    return;
+  }
+  const Motion motion = readBvh((test::sharedData() / "motions/bvh/02_01.bvh").string());
+  const Model model = loadRobot(
+      (test::sharedData() / "robots/human/humanSubject01_66dof.urdf").string(), Base::Floating);
+  const MappingFile common = draftFile(model);
+  REQUIRE(common.jointVelocityLimit);
+  MappingFile perJoint = common;
+  perJoint.jointVelocityLimit.reset();
+  for (int v = 0; v < model.variableCount(); ++v)
+    perJoint.joints[model.variable(v).name].velocity = *common.jointVelocityLimit;
+  const auto run = [&](const MappingFile& file) {
+    const LinkMap map = resolveMapping(file, model, motion);
+    MotionQuality quality(
+        model, QualitySetup::from(model, map, {}, enforcedVelocityLimits(model, file).limits()));
+    std::vector<Eigen::VectorXd> written;
+    const RetargetingSummary summary = retargetMotion<LogMap>(
+        model, file, map, motion, 0.0,
+        [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
+          quality.add(f.time, base, s, f);
+          written.push_back(s);
+        });
+    CHECK(quality.clip().velocityExceeded == summary.velocityExceeded);
+    return written;
+  };
+  const std::vector<Eigen::VectorXd> a = run(common), b = run(perJoint);
+  REQUIRE(a.size() == b.size());
+  double largest = 0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    largest = std::max(largest, (a[k] - b[k]).cwiseAbs().maxCoeff());
+  CHECK(largest == 0.0);
+}
+
 TEST_CASE(
     "init-map: every draft runs a CMU clip unedited, within 1 deg of its hand-written mapping",
     "[init_map][data]") {
@@ -173,7 +214,9 @@ TEST_CASE(
       std::vector<SoleRectangle> soles;
       for (const MappingFile::Foot& foot : file.feet)
         soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
-      MotionQuality quality(model, QualitySetup::from(model, map, soles, file.jointVelocityLimit));
+      MotionQuality quality(
+          model,
+          QualitySetup::from(model, map, soles, enforcedVelocityLimits(model, file).limits()));
       long outside = 0, nonFinite = 0;
       const RetargetingSummary summary = retargetMotion<LogMap>(
           model, file, map, motion, 0.0,

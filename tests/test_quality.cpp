@@ -276,18 +276,19 @@ TEST_CASE("Quality: figures on postures whose answer is known", "[quality]") {
     CHECK(f.stanceTilt == Approx(5 * kPi / 180).epsilon(1e-9));
     CHECK(f.penetration == Approx(1e-3).epsilon(1e-6));
   }
-  // A joint's speed is measured against the limit the run enforced: a mapping's
-  // `joint_velocity_limit` replaces the model's (the human models' 1 rad/s placeholders), and a
-  // figure against the model's would count frames the run kept within its limit.
-  SECTION("joint speed against the model's limit, and against a mapping's one-for-all limit") {
+  // A joint's speed is measured against the limits the run enforced: a mapping's limits (the
+  // one-for-all `joint_velocity_limit`, or a joint's own) replace the model's (the human models'
+  // 1 rad/s placeholders), and a figure against the model's would count frames the run kept
+  // within its limits.
+  SECTION("joint speed against the model's limits, and against the limits a run enforced") {
     const int knee = st.model.findVariable("l_knee");
     REQUIRE(knee >= 0);
     const double modelLimit = st.model.variable(knee).limits.velocity;
     REQUIRE(modelLimit > 0);
     REQUIRE(std::isfinite(modelLimit));
-    const auto speedOf = [&](std::optional<double> limit, double speed) {
+    const auto speedOf = [&](Eigen::VectorXd limits, double speed) {
       QualitySetup setup = st.setup;
-      setup.velocityLimit = limit;
+      setup.velocityLimits = std::move(limits);
       MotionQuality q(st.model, setup);
       Eigen::VectorXd s = st.s;
       for (int k = 0; k < 3; ++k) {
@@ -297,10 +298,18 @@ TEST_CASE("Quality: figures on postures whose answer is known", "[quality]") {
       return std::pair{q.frames().back().speedRatio, q.clip().velocityExceeded};
     };
     const double speed = 1.5 * modelLimit;
-    CHECK(speedOf(std::nullopt, speed).first == Approx(1.5).epsilon(1e-9));
-    CHECK(speedOf(std::nullopt, speed).second == 2);
-    CHECK(speedOf(3.0 * modelLimit, speed).first == Approx(0.5).epsilon(1e-9));
-    CHECK(speedOf(3.0 * modelLimit, speed).second == 0);
+    CHECK(speedOf({}, speed).first == Approx(1.5).epsilon(1e-9));
+    CHECK(speedOf({}, speed).second == 2);
+    // Only the knee's own limit counts, whatever the others' (here far below the speed).
+    Eigen::VectorXd limits = Eigen::VectorXd::Constant(st.model.variableCount(), 0.1 * modelLimit);
+    limits[knee] = 3.0 * modelLimit;
+    CHECK(speedOf(limits, speed).first == Approx(0.5).epsilon(1e-9));
+    CHECK(speedOf(limits, speed).second == 0);
+    limits[knee] = 0.5 * modelLimit;
+    CHECK(speedOf(limits, speed).first == Approx(3.0).epsilon(1e-9));
+    CHECK(speedOf(limits, speed).second == 2);
+    CHECK_THROWS_WITH(speedOf(Eigen::VectorXd::Ones(3), speed),
+                      Catch::Contains("3 velocity limits for robot"));
   }
   SECTION("legs crossed by hip roll, the person's not") {
     const int lRoll = st.model.findVariable("l_hip_roll"),

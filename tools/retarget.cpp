@@ -120,7 +120,8 @@ int run(const RunOptions& options) {
   std::vector<SoleRectangle> soles;
   for (const MappingFile::Foot& foot : file.feet)
     soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
-  MotionQuality quality(model, QualitySetup::from(model, map, soles, file.jointVelocityLimit));
+  MotionQuality quality(
+      model, QualitySetup::from(model, map, soles, enforcedVelocityLimits(model, file).limits()));
   writeAtomically(o.out, [&](std::ostream& csv) {
     // Carriage-return updates only on a terminal: redirected to a file they are noise.
     const bool progress = motion.frames.size() > 1000 && isatty(fileno(stderr));

@@ -244,22 +244,36 @@ inline bool bothFeetDown(const FootContact& contact) {
   return true;
 }
 
-/// The file's joint overrides on the retargeter's constraints: a common velocity limit, then
-/// per joint position and velocity limits. Throws naming the file and line of an unknown joint.
-template <class R>
-void applyJointOverrides(R& rt, const Model& model, const MappingFile& file) {
-  if (file.jointVelocityLimit)
-    rt.template constraint<JointVelocityLimits>().setAll(*file.jointVelocityLimit);
-  for (const auto& [joint, o] : file.joints) {
-    const int v = model.findVariable(joint);
-    if (v < 0)
+/// Throws naming the file and line of a `joints:` entry the model has no independent joint for.
+inline void checkJointOverrides(const Model& model, const MappingFile& file) {
+  for (const auto& [joint, o] : file.joints)
+    if (model.findVariable(joint) < 0)
       throw Error(file.source + ":" + std::to_string(o.line) + ": robot '" + model.name() +
                   "' has no independent joint '" + joint + "'");
-    const JointLimits& l = model.variable(v).limits;
+}
+
+/// The velocity limits a run enforces: the model's (JointVelocityLimits' default where it has
+/// none), replaced by the file's common limit, then by its per-joint ones. The figures measure
+/// joint speed against these, so that they count what the run was asked to hold.
+inline JointVelocityLimits enforcedVelocityLimits(const Model& model, const MappingFile& file) {
+  checkJointOverrides(model, file);
+  JointVelocityLimits limits(model);
+  if (file.jointVelocityLimit) limits.setAll(*file.jointVelocityLimit);
+  for (const auto& [joint, o] : file.joints)
+    if (o.velocity) limits.setLimit(joint, *o.velocity);
+  return limits;
+}
+
+/// The file's joint overrides on the retargeter's constraints: the velocity limits of
+/// enforcedVelocityLimits, and per joint position limits.
+template <class R>
+void applyJointOverrides(R& rt, const Model& model, const MappingFile& file) {
+  rt.template constraint<JointVelocityLimits>() = enforcedVelocityLimits(model, file);
+  for (const auto& [joint, o] : file.joints) {
+    const JointLimits& l = model.variable(model.findVariable(joint)).limits;
     if (o.lower || o.upper)
       rt.template constraint<JointPositionLimits>().setLimits(joint, o.lower.value_or(l.lower),
                                                               o.upper.value_or(l.upper));
-    if (o.velocity) rt.template constraint<JointVelocityLimits>().setLimit(joint, *o.velocity);
   }
 }
 

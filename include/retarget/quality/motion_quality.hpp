@@ -12,10 +12,10 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <optional>
 #include <string>
 #include <vector>
 
+#include "retarget/core/error.hpp"
 #include "retarget/kinematics/center_of_mass.hpp"
 #include "retarget/kinematics/forward_kinematics.hpp"
 #include "retarget/quality/ground_support.hpp"
@@ -26,8 +26,8 @@ namespace retarget {
 
 /// What the figures are measured on: the soles, and for each side the robot frame and person
 /// segment of the hip, the foot and the hand (−1 where the map has none), the base link and the
-/// person's pelvis with the map's rotations between them, and the joints' velocity limit where
-/// the run replaced the model's.
+/// person's pelvis with the map's rotations between them, and the joints' velocity limits the
+/// run enforced.
 struct QualitySetup {
   struct Pair {
     int robotFrame = -1, segment = -1;
@@ -38,17 +38,17 @@ struct QualitySetup {
   Pair pelvis;
   Matrix3 pelvis_H_R_R = Matrix3::Identity();
   Matrix3 robotWorld_R_humanWorld = Matrix3::Identity();
-  // One velocity limit for every joint (a mapping's `joint_velocity_limit`, which the run
-  // enforced instead of the model's placeholders); unset: each joint's limit in the model.
-  std::optional<double> velocityLimit;
+  // Per joint variable, the velocity limit the run enforced (a mapping's limits replace the
+  // model's placeholders); empty: each joint's limit in the model, joints without one skipped.
+  Eigen::VectorXd velocityLimits;
 
   /// From a resolved link map: the links that follow the canonical segments (LeftUpperLeg,
-  /// RightFoot, LeftHand, Pelvis, ...), the soles given, and the mapping's velocity limit.
+  /// RightFoot, LeftHand, Pelvis, ...), the soles given, and the enforced velocity limits.
   static QualitySetup from(const Model& model, const LinkMap& map, std::vector<SoleRectangle> soles,
-                           std::optional<double> velocityLimit = std::nullopt) {
+                           Eigen::VectorXd velocityLimits = {}) {
     QualitySetup q;
     q.soles = std::move(soles);
-    q.velocityLimit = velocityLimit;
+    q.velocityLimits = std::move(velocityLimits);
     q.robotWorld_R_humanWorld = map.robotWorld_R_humanWorld;
     const auto find = [&](const std::string& segment, Matrix3* H_R_R = nullptr) {
       Pair p;
@@ -112,7 +112,12 @@ class MotionQuality {
         data_(model),
         down_(setup_.soles.size() * 4, 0),
         travel_(setup_.soles.size() * 4, 0.0),
-        last_(setup_.soles.size() * 4, Vector3::Zero()) {}
+        last_(setup_.soles.size() * 4, Vector3::Zero()) {
+    if (setup_.velocityLimits.size() != 0 && setup_.velocityLimits.size() != model.variableCount())
+      throw Error("MotionQuality: " + std::to_string(setup_.velocityLimits.size()) +
+                  " velocity limits for robot '" + model.name() + "' with " +
+                  std::to_string(model.variableCount()) + " joint variables");
+  }
 
   /// Adds the frame written at `time`; `person` is the human frame it was retargeted from
   /// (its positions give the person's sides; without them nothing counts as crossed).
@@ -240,7 +245,9 @@ class MotionQuality {
       if (dt > 0) {
         const Eigen::VectorXd velocity = (joints - previousJoints_) / dt;
         for (int v = 0; v < n; ++v) {
-          const double limit = setup_.velocityLimit.value_or(model_.variable(v).limits.velocity);
+          const double limit = setup_.velocityLimits.size() == n
+                                   ? setup_.velocityLimits[v]
+                                   : model_.variable(v).limits.velocity;
           if (!(limit > 0) || !std::isfinite(limit)) continue;
           f.speedRatio = std::max(f.speedRatio, std::abs(velocity[v]) / limit);
           if (previousVelocity_.size() == n && std::abs(velocity[v] - previousVelocity_[v]) > limit)
