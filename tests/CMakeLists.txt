@@ -23,6 +23,7 @@ add_executable(retarget_tests
   test_faults.cpp
   test_smoothing.cpp
   test_balance.cpp
+  test_balance_bar.cpp
   test_quality.cpp
   test_calibration.cpp
   test_recovery.cpp

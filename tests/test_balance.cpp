@@ -1357,9 +1357,9 @@ TEST_CASE("Flight bridge: the landing foot's stance ahead of the person's", "[ba
 // quality figures (quality/, which share no code with the constraints). CMU 10_02_daz onto
 // iCub: the person skips onto the left foot (a flight of 0.25 s) and kicks with the right.
 // Unbridged, the robot's left foot touched down only at the person's landing, the kicking foot
-// stayed down through the kick, and a pivot on it skated (measured: 75.5 mm, 4.9° more error
-// than with contacts alone); bridged, the robot follows the kick standing on its soles
-// (measured: 0.1 mm, 2.6° more, support on every frame).
+// stayed down through the kick, and a pivot on it skated (measured: 75.5 mm, 4.2° more error
+// than with contacts alone, beyond the 3° bar); bridged, the robot follows the kick standing
+// on its soles (measured: 0.1 mm, 1.8° more, support on every frame).
 TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz onto iCub)",
           "[balance][data]") {
   if (!test::haveSharedData()) {
@@ -1407,8 +1407,8 @@ TEST_CASE("Offline loop: a skip onto the other foot is bridged (CMU 10_02_daz on
   CHECK(bridged.quality.supported == bridged.quality.frames);
   CHECK(bridged.quality.skate < 0.002);
   CHECK(bridged.quality.feetCrossed == 0);
-  // The bridge is what does it.
-  CHECK(unbridged.error > contacts.error + 4.0);
+  // The bridge is what does it: without it the bar fails.
+  CHECK(unbridged.error > contacts.error + 3.0);
   CHECK(unbridged.quality.skate > 0.02);
 }
 

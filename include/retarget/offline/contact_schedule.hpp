@@ -13,7 +13,8 @@
 //    can no longer part from it (the held count too);
 //  - a lift-off waits for the weight: the foot stays on the ground, no longer counted for the
 //    CoM, until the CoM is over the remaining feet (by `clearance`), then lifts; a foot held
-//    longer than `maxHold` lifts anyway (the hold is counted);
+//    longer than `maxHold` lifts anyway (the hold is counted). Without `waitForWeight`
+//    (contacts without balance) it lifts at once if another foot is on the ground;
 //  - with a preview (offline, where the person's schedule is known ahead), a foot whose
 //    lift-off is due within the preview stops counting for the CoM at once, so that the weight
 //    moves while both feet are down and the lift-off is usually not delayed at all.
@@ -84,6 +85,9 @@ struct ContactScheduleOptions {
   double pivotStart = 60.0 * kPi / 180.0;
   double pivotRate = 3.0;  // rad/s
   bool pivots = true;
+  // A lift-off waits for the weight (balance). Off (contacts without balance, no CoM to move):
+  // a foot lifts as soon as another is on the ground; the last one still waits for a touchdown.
+  bool waitForWeight = true;
 };
 
 class ContactSchedule {
@@ -151,7 +155,10 @@ class ContactSchedule {
       // bridged on that foot).
       const bool others = anyOtherOnGround(i);
       const double clearance =
-          others ? clearanceInside([&](int j) { return j != i && onGround(j); }, com, soles) : 0.0;
+          !others ? 0.0
+          : options_.waitForWeight
+              ? clearanceInside([&](int j) { return j != i && onGround(j); }, com, soles)
+              : std::numeric_limits<double>::infinity();
       if (others && (clearance >= options_.clearance || holding_[k] >= options_.maxHold)) {
         if (clearance < options_.clearance) ++forcedLiftOffs_;
         contact_[k] = false;

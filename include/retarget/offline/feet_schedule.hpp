@@ -1,7 +1,8 @@
 #pragma once
 // Which feet are on the ground, frame by frame, in the offline loop: the person's (the whole
-// take first, so that a preview can look ahead), then the robot's, which with balance follows
-// the person through a ContactSchedule (a lift-off waits for the weight) and otherwise as it is.
+// take first, so that a preview can look ahead), then the robot's, which with contacts follows
+// the person through a ContactSchedule (a robot does not fly: the last foot down waits for a
+// touchdown; with balance a lift-off also waits for the weight) and otherwise as it is.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -148,7 +149,8 @@ inline PersonStance personStance(const Motion& motion, const MappingFile& file,
   return p;
 }
 
-/// The robot's feet: with a schedule (balance), a lift-off waits for the weight; else the
+/// The robot's feet: with a schedule (contacts), the last foot down waits for a touchdown and,
+/// with balance (ContactScheduleOptions::waitForWeight), a lift-off for the weight; else the
 /// person's stance as it is.
 class RobotFeet {
  public:

@@ -9,10 +9,15 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 
 #include "retarget/constraints/center_of_mass_support.hpp"
 #include "retarget/constraints/foot_contact.hpp"
+#include "retarget/constraints/support_polygon.hpp"
+#include "retarget/kinematics/center_of_mass.hpp"
+#include "retarget/kinematics/forward_kinematics.hpp"
 #include "retarget/lie/so3.hpp"
+#include "retarget/model/data.hpp"
 #include "retarget/retargeting/human_frame.hpp"
 #include "retarget/retargeting/link_map.hpp"
 #include "retarget/retargeting/stream_recovery.hpp"
@@ -62,22 +67,41 @@ void reanchorFeet(R& rt) {
     }
 }
 
+/// Whether the CoM of `rt`'s posture is over the support CenterOfMassSupport held on the last
+/// step, by its margin (less 1 mm for the step's linearisation); true where that has no hull
+/// (no feet, or none down). `data` is a workspace.
+template <class R>
+bool weightOverSupport(const R& rt, Data& data) {
+  const CenterOfMassSupport& support = rt.template constraint<CenterOfMassSupport>();
+  if (support.hullSize() < 3) return true;
+  forwardKinematics(rt.model(), data, rt.basePose(), rt.jointPositions());
+  const Eigen::Vector2d com = centerOfMass(rt.model(), data).template head<2>();
+  std::array<Eigen::Vector2d, 4 * CenterOfMassSupport::kMaxFeet + 1> hull;
+  for (int i = 0; i < support.hullSize(); ++i) hull[std::size_t(i)] = support.hullVertex(i);
+  return hullClearance(hull.data(), support.hullSize(), com) >= support.margin() - 1e-3;
+}
+
 /// Steps `rt` on `frame`'s targets held still (no angular velocity) until every foot in
-/// contact is down, level and on the ground (FootContact::grounded), at most `maxSteps` steps of
-/// `dt`: a posture solved afresh stands where its feet were put, and a tilted foot is put down
-/// level in the steps a robot would take to do it. Returns the steps taken.
+/// contact is down, level and on the ground (FootContact::grounded), and the CoM over the
+/// support (weightOverSupport), at most `maxSteps` steps of `dt`: a posture solved afresh stands
+/// where its feet were put, a tilted foot is put down level and the weight moved over the feet
+/// in the steps a robot would take to do it. Returns the steps taken.
 template <class R>
 int putFeetDown(R& rt, const HumanFrame& frame, double dt, int maxSteps = 200) {
   const FootContact& contact = rt.template constraint<FootContact>();
+  Data data(rt.model());
   HumanFrame still = frame;
   for (Vector3& w : still.angularVelocities) w.setZero();
   rt.setTargets(still);
   int steps = 0;
   for (; steps < maxSteps; ++steps) {
-    bool down = true;
+    bool any = false, down = steps > 0;
     for (int f = 0; f < contact.footCount(); ++f)
-      down = down && (!contact.stance(f) || (steps > 0 && contact.grounded(f)));
-    if (down) break;
+      if (contact.stance(f)) {
+        any = true;
+        down = down && contact.grounded(f);
+      }
+    if (!any || (down && weightOverSupport(rt, data))) break;
     rt.step(dt);
   }
   rt.setTargets(frame);

@@ -75,7 +75,11 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
 
   ContactScheduleOptions scheduleOptions;
   scheduleOptions.pivots = offline.pivots;
-  RobotFeet robotFeet(person, feet.count(), offline.balance, scheduleOptions);
+  // With contacts alone too: a person's flight (a jump, or a walk's double support taken for
+  // one) no longer lifts every robot foot, whose floating base the swing feet's clearance rows
+  // then pushed up (the robots hovered 0.1-0.2 m up on 14-78 % of the CMU clips' frames).
+  scheduleOptions.waitForWeight = offline.balance;
+  RobotFeet robotFeet(person, feet.count(), offline.contacts || offline.balance, scheduleOptions);
   Data data(model);  // the posture before each frame, for the schedule
   const double stepRate = offline.contacts ? std::max(rate, offline.contactRate) : rate;
   FrameStepper stepper(motion.frames.front());
