@@ -27,7 +27,6 @@ namespace {
 struct BarRun {
   double error = 0;  // mean link error (deg)
   ClipQuality quality;
-  long notOk = 0;
 };
 
 BarRun runClip(const Model& model, const MappingFile& file, const Motion& motion, bool balance) {
@@ -42,7 +41,7 @@ BarRun runClip(const Model& model, const MappingFile& file, const Motion& motion
       [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s, const Eigen::VectorXd&,
           const FrameEvents& events) { quality.add(f.time, base, s, f, events.recovered); },
       o);
-  return {sum.meanOverLinks() * 180 / kPi, quality.clip(), sum.notOk};
+  return {sum.meanOverLinks() * 180 / kPi, quality.clip()};
 }
 
 /// The bar on the three clips for one robot. Measured (contacts alone / balance, deg): iCub

@@ -75,9 +75,9 @@ RetargetingSummary retargetMotion(const Model& model, const MappingFile& file, c
 
   ContactScheduleOptions scheduleOptions;
   scheduleOptions.pivots = offline.pivots;
-  // With contacts alone too: a person's flight (a jump, or a walk's double support taken for
-  // one) no longer lifts every robot foot, whose floating base the swing feet's clearance rows
-  // then pushed up (the robots hovered 0.1-0.2 m up on 14-78 % of the CMU clips' frames).
+  // With contacts alone too, so that a person's flight (a jump, or a walk's double support taken
+  // for one) does not lift every robot foot: with none held, the swing feet's clearance rows push
+  // the floating base up (robots hovered 0.1-0.2 m up on 14-78 % of the CMU clips' frames).
   scheduleOptions.waitForWeight = offline.balance;
   RobotFeet robotFeet(person, feet.count(), offline.contacts || offline.balance, scheduleOptions);
   Data data(model);  // the posture before each frame, for the schedule
