@@ -1177,9 +1177,11 @@ TEST_CASE("Soles a robot cannot hold flat: the offline loop on the pitch-only hu
   CHECK(edges.ground.skate < 0.002);
   CHECK(edges.ground.penetration < 0.001);
   // Held flat (free_axis: none on a 5-joint leg), each sole's six rows are near-singular with
-  // the legs straight under the hips: most of the offline loop's 960 steps/s are relaxed
-  // (2895 of 4000 measured; at 480 steps/s, 0), where the edges relax none.
-  CHECK(flat.summary.notOk > long(flat.summary.stepMicros.size()) / 4);
+  // the legs straight under the hips (equality multipliers up to 1e12, against 1e3 on the
+  // edges). Whether a step is then relaxed is decided by round-off: factor updates equal in
+  // exact arithmetic (rotations against a rebuild of the QR, any one of three) moved it from
+  // 2900 of 4000 steps relaxed to none, so it is not asserted here; 02_01 below, where holding
+  // flat fails on every step either way, and the spread legs above assert the failure.
 }
 
 TEST_CASE("Soles a robot cannot hold flat: CMU 02_01 onto the pitch-only humanoid",

@@ -166,9 +166,9 @@ class ActiveSet : private detail::ActiveSetKkt {
     computeBoundMultipliers(p);
     if (!warm) return StartResult::DualFeasible;
     // Prune the warm working set to a dual-feasible one: drop the most negative multiplier
-    // through a factor update (a freed variable is one forward substitution, a removed row a QR
-    // rebuild) and re-solve on the same factors, until none is negative. Each round is O(n²),
-    // where refactoring from scratch would be O(n³).
+    // through a factor update (a freed variable is one forward substitution, a removed row a
+    // few rotations, and the QR of W follows by rotations) and re-solve on the same factors,
+    // until none is negative. Each round is O(n²), where refactoring from scratch would be O(n³).
     const int maxRounds = q_ + n_;
     for (int round = 0; round <= maxRounds; ++round) {
       const double tol = -1e-12 * (1.0 + lambdaScale());
@@ -381,7 +381,7 @@ class ActiveSet : private detail::ActiveSetKkt {
           appendRow(p, p_ + row, multiplier);
         } else {
           x_[candidate] = sigma > 0 ? p.upper[candidate] : p.lower[candidate];
-          if (!fixVariable(p, candidate, sigma > 0 ? BoundState::Upper : BoundState::Lower))
+          if (!fixVariable(sigma > 0 ? BoundState::Upper : BoundState::Lower, candidate))
             return StepResult::NotPositiveDefinite;
           boundMultipliers_[candidate] = multiplier;
         }

@@ -2,10 +2,12 @@
 // The factors of ActiveSet (qp/active_set.hpp) and their updates: the Cholesky factor of the
 // free variables' Hessian, H_FF = L Lᵀ, which a fixed variable leaves by a rank-one update and
 // a freed one joins by a forward substitution; and the active general rows in range-space form
-// on the free variables, W = L⁻¹ A_EFᵀ = Q R. Also the solver's state and its sizing, shared
-// by the layers above (detail/active_set_kkt.hpp, then ActiveSet's dual iterations).
+// on the free variables, W = L⁻¹ A_EFᵀ = Q R, whose QR a bound change updates by rotations. Also
+// the solver's state and its sizing, shared by the layers above (detail/active_set_kkt.hpp, then
+// ActiveSet's dual iterations).
 
 #include <Eigen/Core>
+#include <Eigen/Jacobi>
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -225,10 +227,27 @@ class ActiveSetFactors {
     ++q_;
   }
 
-  /// Drops active row e, then re-orthonormalises the columns after it.
+  /// Drops active row e: W loses column e, which leaves R upper Hessenberg from column e on;
+  /// rotations of R's rows c, c + 1 (and of Q's columns) make it triangular again, and Q's last
+  /// column goes (6 nF per column after e, where re-orthonormalising them costs 4 nF q each).
+  /// The columns stay independent: a subset of independent columns is.
   void removeRow(int e) {
     removeRowNoRebuild(e);
-    rebuildQR(e);
+    for (int c = e; c < q_; ++c) R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
+    auto q = Q_.topRows(nF_);
+    for (int c = e; c < q_; ++c) {
+      const double a = R_(c, c), b = R_(c + 1, c);
+      if (b == 0.0) continue;
+      const double rho = std::sqrt(a * a + b * b), cs = a / rho, sn = b / rho;
+      R_(c, c) = rho;
+      for (int col = c + 1; col < q_; ++col) {
+        const double upper = R_(c, col), lower = R_(c + 1, col);
+        R_(c, col) = cs * upper + sn * lower;
+        R_(c + 1, col) = cs * lower - sn * upper;
+      }
+      q.applyOnTheRight(c, c + 1,
+                        Eigen::JacobiRotation<double>(cs, -sn));  // Q_c ← cs Q_c + sn Q_c+1
+    }
   }
 
   /// Re-orthonormalises W from column `from` on; a column that became dependent is dropped.
@@ -251,11 +270,16 @@ class ActiveSetFactors {
   }
 
   /// Variable i leaves the free set: delete its row and column from L, then a rank-one update
-  /// of the trailing block restores L Lᵀ = H_FF (always stable, unlike a downdate).
-  bool fixVariable(const QpProblem& p, int i, BoundState state) {
+  /// of the trailing block restores L Lᵀ = H_FF (always stable, unlike a downdate); W and its
+  /// QR follow by the same rotations and a row deletion.
+  bool fixVariable(BoundState state, int i) {
     const int k = pos_[i];
     const int n = nF_;
     for (int r = k + 1; r < n; ++r) tmp_[r - k - 1] = L_(r, k);
+    // W = L⁻¹ A_Fᵀ loses row k: L̃ W = A_F'ᵀ with L̃ = L without row k, and the rotations below
+    // make L̃ G = [L' 0], so W' is the first rows of Gᵀ (W with row k moved last). Q, rotated
+    // the same way, keeps W = Q R on the n rows; the last row is then deleted from that QR.
+    if (q_ > 0) moveRowLast(k, n);
     for (int c = 0; c < k; ++c)
       for (int r = k; r + 1 < n; ++r) L_(r, c) = L_(r + 1, c);
     for (int c = k; c + 1 < n; ++c) {
@@ -273,6 +297,7 @@ class ActiveSetFactors {
       const double ljj = L_(j, j);
       const double rr = std::sqrt(ljj * ljj + a * a), inverse = 1.0 / ljj;
       const double cs = rr * inverse, sn = a * inverse, csInverse = ljj / rr;
+      if (q_ > 0) rotateRows(j, n - 1, csInverse, a / rr);  // the rotation (ljj, a) / rr
       L_(j, j) = rr;
       invDiagonal_[j] = 1.0 / rr;
       double* lj = L_.col(j).data();
@@ -290,12 +315,12 @@ class ActiveSetFactors {
     --nF_;
     pos_[i] = -1;
     state_[i] = state;
-    for (int c = 0; c < q_; ++c) computeWColumn(p, c);
-    rebuildQR(0);
+    if (q_ > 0 && !deleteLastQRow()) rebuildQR(0);  // W lost rank with the row: drop columns
     return true;
   }
 
-  /// Variable i joins the free set, appended last: one forward substitution extends L.
+  /// Variable i joins the free set, appended last: one forward substitution extends L, and W
+  /// gains a row that Givens rotations take into its QR.
   bool freeVariable(const QpProblem& p, int i) {
     const int k = nF_;
     for (int t = 0; t < k; ++t) tmp_[t] = p.H(freeIdx_[t], i);
@@ -314,7 +339,112 @@ class ActiveSetFactors {
     // W gains a row: W(k, c) = (a_{c,i} − l · W(0..k−1, c)) / d.
     for (int c = 0; c < q_; ++c)
       W_(k, c) = (rowCoefficient(p, c, i) - tmp_.head(k).dot(W_.col(c).head(k))) / d;
-    rebuildQR(0);
+    if (q_ > 0) appendQRow(k);
+    return true;
+  }
+
+  // ---------------------------------------------------------------- QR updates (W = Q R)
+  // A bound change adds or deletes one row of W; the thin QR follows by Givens rotations
+  // (6 nF q flops) instead of a rebuild (about 2 nF q² for Gram–Schmidt twice). Each tick's
+  // start() builds the QR afresh, so the updates' round-off does not accumulate across ticks.
+
+  /// W row k (just written, the last row) joins the QR: with Q's row k zero and e = e_k,
+  /// W = [Q e] [R; wᵀ], and q rotations of wᵀ into R's rows (applied to Q's columns and e)
+  /// make it upper triangular again; the thin Q is the first q columns.
+  void appendQRow(int k) {
+    const int rows = nF_;
+    double* wRow = tmp_.data();
+    for (int c = 0; c < q_; ++c) {
+      wRow[c] = W_(k, c);
+      Q_(k, c) = 0.0;
+    }
+    auto q = Q_.topRows(rows);  // e is Q's spare column q_ (Q has room for one more)
+    q.col(q_).setZero();
+    q(k, q_) = 1.0;
+    for (int j = 0; j < q_; ++j) {
+      const double b = wRow[j];
+      if (b == 0.0) continue;
+      const double a = R_(j, j), rho = std::sqrt(a * a + b * b);
+      const double c = a / rho, s = b / rho;
+      R_(j, j) = rho;
+      wRow[j] = 0.0;
+      for (int col = j + 1; col < q_; ++col) {
+        const double rj = R_(j, col), wc = wRow[col];
+        R_(j, col) = c * rj + s * wc;
+        wRow[col] = c * wc - s * rj;
+      }
+      q.applyOnTheRight(j, q_, Eigen::JacobiRotation<double>(c, -s));  // Q_j ← c Q_j + s e
+    }
+  }
+
+  /// W's and Q's row k moves after the first n rows' last (rows k + 1 … n − 1 move up), as
+  /// fixVariable moves L's.
+  void moveRowLast(int k, int n) {
+    for (int c = 0; c < q_; ++c) {
+      double* wc = W_.col(c).data();
+      double* qc = Q_.col(c).data();
+      const double wk = wc[k], qk = qc[k];
+      for (int r = k; r + 1 < n; ++r) {
+        wc[r] = wc[r + 1];
+        qc[r] = qc[r + 1];
+      }
+      wc[n - 1] = wk;
+      qc[n - 1] = qk;
+    }
+  }
+
+  /// Rows j and `last` of W and Q: [r_j; r_last] ← [c s; −s c] [r_j; r_last].
+  void rotateRows(int j, int last, double c, double s) {
+    for (int col = 0; col < q_; ++col) {
+      double* wc = W_.col(col).data();
+      double* qc = Q_.col(col).data();
+      const double wj = wc[j], wl = wc[last], qj = qc[j], ql = qc[last];
+      wc[j] = c * wj + s * wl;
+      wc[last] = c * wl - s * wj;
+      qc[j] = c * qj + s * ql;
+      qc[last] = c * ql - s * qj;
+    }
+  }
+
+  /// With W = Q R on nF_ + 1 rows, makes Q (nF_ rows) and R the QR of W without its last row:
+  /// Q is extended by the unit z ⟂ Q with Q's last row e_last's remainder, and q rotations of
+  /// the columns (last first) turn the last row into e_lastᵀ, keeping R triangular. Returns
+  /// false when W loses rank with that row (‖z‖ ≈ 0, or a column left dependent), where the
+  /// caller rebuilds the QR from W, dropping the dependent columns.
+  bool deleteLastQRow() {
+    const int rows = nF_ + 1, last = nF_;
+    auto q = Q_.topRows(rows);
+    auto basis = q.leftCols(q_);
+    auto z = q.col(q_);  // Q's spare column
+    u_.head(q_) = basis.row(last).transpose();
+    z.noalias() = -basis * u_.head(q_);
+    z[last] += 1.0;
+    u_.head(q_).noalias() = basis.transpose() * z;  // Gram–Schmidt twice
+    z.noalias() -= basis * u_.head(q_);
+    const double norm = z.norm();
+    if (!(norm > 1e-4)) return false;  // (z's direction is then accurate to 1e-12)
+    z /= norm;
+    double beta = z[last];
+    double* bottom = tmp_.data();  // R's extra row, zero before the first rotation
+    std::fill(bottom, bottom + q_, 0.0);
+    for (int j = q_ - 1; j >= 0; --j) {
+      const double alpha = Q_(last, j);
+      if (alpha == 0.0) continue;
+      const double rho = std::sqrt(alpha * alpha + beta * beta);
+      const double c = beta / rho, s = alpha / rho;
+      q.applyOnTheRight(j, q_, Eigen::JacobiRotation<double>(c, s));  // Q_j ← c Q_j − s z
+      Q_(last, j) = 0.0;
+      for (int col = j; col < q_; ++col) {  // bottom(col) is zero for col ≤ j
+        const double rj = R_(j, col), bc = bottom[col];
+        R_(j, col) = c * rj - s * bc;
+        bottom[col] = s * rj + c * bc;
+      }
+      beta = rho;
+    }
+    // A column left (numerically) dependent on those before it is one a rebuild drops
+    // (orthonormalizeColumn's test: R(j, j) against the column's norm).
+    for (int j = 0; j < q_; ++j)
+      if (!(R_(j, j) > options.dependencyTolerance * R_.col(j).head(j + 1).norm())) return false;
     return true;
   }
 
