@@ -243,10 +243,12 @@ class ActiveSet : private detail::ActiveSetKkt {
           sigma = -1.0;
         }
       }
-      if (!ignoreRows)
+      if (!ignoreRows && m_ > 0) {
+        // A x as one product by columns (A is column-major): a row's dot product would stride.
+        rowValues_.noalias() = p.A * x_;
         for (int j = 0; j < m_; ++j) {
           if (inE_[j]) continue;
-          const double violation = p.A.row(j).dot(x_) - p.b[j];
+          const double violation = rowValues_[j] - p.b[j];
           const double scaled = violation * invNorm_[j];
           if (violation > options.feasibilityTolerance * (1.0 + std::abs(p.b[j])) &&
               scaled > worst) {
@@ -255,6 +257,7 @@ class ActiveSet : private detail::ActiveSetKkt {
             sigma = 1.0;
           }
         }
+      }
       if (candidate < 0) {
         // When the KKT residual shows round-off the incremental steps accumulated (large on
         // ill-conditioned H), re-solve on the final working set from the factors, then check

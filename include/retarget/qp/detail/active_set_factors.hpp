@@ -64,6 +64,7 @@ class ActiveSetFactors {
     state_.assign(static_cast<std::size_t>(n_), BoundState::Free);
     inE_.assign(static_cast<std::size_t>(m_), 0);
     invNorm_.setZero(m_);
+    rowValues_.setZero(m_);
     invDiagonal_.setZero(n_);
     warmState_.assign(static_cast<std::size_t>(n_), BoundState::Free);
     warmRow_.assign(static_cast<std::size_t>(m_), 0);
@@ -453,6 +454,7 @@ class ActiveSetFactors {
   int iterations_ = 0, maxIterations_ = 0;
   Eigen::MatrixXd L_, W_, Q_, R_;
   Eigen::VectorXd x_, boundMultipliers_, v_, w_, z_, rho_, tmp_, u_, r_, lambda_, invNorm_;
+  Eigen::VectorXd rowValues_;    // A x, for the most violated row
   Eigen::VectorXd invDiagonal_;  // 1 / L(j, j): the solves multiply instead of divide
   Eigen::VectorXd rhsA_, rhsC_, baseA_, baseC_, dx_, dl_;  // KKT solves and refinement
   Eigen::VectorXd residual_;

@@ -68,8 +68,10 @@ class ActiveSetKkt : public ActiveSetFactors {
   }
 
   /// Solves H_FF x + A_EFᵀ λ = a, A_EF x = c with the current factors (range-space form):
-  /// v = L⁻¹a, λ = R⁻¹R⁻ᵀ(Wᵀv − c), x = L⁻ᵀ(v − Wλ). Reads a (rhsA_) and c (rhsC_), writes
-  /// x (dx_) and λ (dl_).
+  /// v = L⁻¹a, s = Qᵀv − R⁻ᵀc, λ = R⁻¹s, x = L⁻ᵀ(v − Q s). Through Q, not W (λ = R⁻¹R⁻ᵀ(Wᵀv − c),
+  /// x = L⁻ᵀ(v − Wλ), the same in exact arithmetic): the error then grows with cond(W), not
+  /// its square, and the first solve is mostly accurate enough to need no refinement. Reads a
+  /// (rhsA_) and c (rhsC_), writes x (dx_) and λ (dl_).
   void solveKkt() {
     v_.head(nF_) = rhsA_.head(nF_);
     solveLower(v_.head(nF_));
@@ -78,12 +80,13 @@ class ActiveSetKkt : public ActiveSetFactors {
       solveLowerTransposed(dx_.head(nF_));
       return;
     }
-    dl_.head(q_).noalias() = W_.topLeftCorner(nF_, q_).transpose() * v_.head(nF_);
-    dl_.head(q_) -= rhsC_.head(q_);
-    R_.topLeftCorner(q_, q_).transpose().triangularView<Eigen::Lower>().solveInPlace(dl_.head(q_));
-    upperR().solveInPlace(dl_.head(q_));
+    tmp_.head(q_) = rhsC_.head(q_);
+    R_.topLeftCorner(q_, q_).transpose().triangularView<Eigen::Lower>().solveInPlace(tmp_.head(q_));
+    dl_.head(q_).noalias() = Q_.topLeftCorner(nF_, q_).transpose() * v_.head(nF_);
+    dl_.head(q_) -= tmp_.head(q_);
     dx_.head(nF_) = v_.head(nF_);
-    dx_.head(nF_).noalias() -= W_.topLeftCorner(nF_, q_) * dl_.head(q_);
+    dx_.head(nF_).noalias() -= Q_.topLeftCorner(nF_, q_) * dl_.head(q_);
+    upperR().solveInPlace(dl_.head(q_));
     solveLowerTransposed(dx_.head(nF_));
   }
 
