@@ -191,6 +191,72 @@ TEST_CASE("ActiveSet: a warm-started solve equals a cold one", "[qp]") {
   });
 }
 
+// Guards the factors on the balance step's shape of problem: a tree-patterned H, whose factor
+// (leaves first) is sparse, so that the factorisation skips its zero columns and a fixed
+// variable's update walks only the path to the root; and rows that lie on one branch and the
+// root (a foot's) or on every variable (the CoM's), whose columns of W are as sparse and whose
+// Gram–Schmidt takes one pass or two. A stream of such problems, solved warm and cold, must
+// satisfy KKT and agree.
+TEST_CASE("ActiveSet: tree-patterned problems with rows on a branch, warm and cold", "[qp][tree]") {
+  rc::prop("tree H, branch and dense rows, drifting", [] {
+    auto rng = rngFromRapidCheck();
+    TreeQpProblem tree = test::randomTreeQp(2 + int(uniformUnit(rng) * 40), rng);
+    const int n = tree.variables();
+    const int m = int(uniformUnit(rng) * 9), e = int(uniformUnit(rng) * 5);
+    // A point within the bounds that every row admits: the rows are built around it.
+    Eigen::VectorXd feasible(n);
+    for (int i = 0; i < n; ++i) {
+      const double lo = tree.lower[i], hi = tree.upper[i];
+      feasible[i] = std::isfinite(lo) && std::isfinite(hi) ? uniformIn(rng, lo, hi)
+                    : std::isfinite(lo)                    ? lo + uniformUnit(rng)
+                    : std::isfinite(hi)                    ? hi - uniformUnit(rng)
+                                                           : uniformIn(rng, -1.0, 1.0);
+    }
+    const auto randomRow = [&] {
+      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(n);
+      if (uniformUnit(rng) < 0.3) {
+        for (int i = 0; i < n; ++i) row[i] = uniformIn(rng, -1.0, 1.0);
+        return row;
+      }
+      // A branch: the columns from a random body up to the root, and the root's own.
+      for (int b = int(uniformUnit(rng) * tree.bodies()); b > 0; b = tree.parent[b])
+        if (tree.column[b] >= 0) row[tree.column[b]] = uniformIn(rng, -1.0, 1.0);
+      if (tree.rootColumn >= 0)
+        for (int k = 0; k < 3; ++k) row[tree.rootColumn + k] = uniformIn(rng, -1.0, 1.0);
+      return row;
+    };
+    Eigen::MatrixXd A(m, n), C(e, n);
+    Eigen::VectorXd slack(m);
+    for (int j = 0; j < m; ++j) {
+      A.row(j) = randomRow();
+      slack[j] = uniformUnit(rng) < 0.25 ? 0.0 : uniformIn(rng, 0.0, 0.5);
+    }
+    for (int k = 0; k < e; ++k) C.row(k) = randomRow();
+    ActiveSet warm(n, m, e);
+    QpSolution sw(n, m, e), sc(n, m, e);
+    for (int tick = 0; tick < 5; ++tick) {
+      if (tick > 0)  // the targets drift, as between a control loop's ticks
+        for (int b = 0; b < tree.bodies(); ++b) tree.target.col(b) += randomUnitVector(rng);
+      const QpProblem d = tree.toDense();
+      QpProblem p(n, m, e);
+      p.H = d.H;
+      p.g = d.g;
+      p.lower = d.lower;
+      p.upper = d.upper;
+      p.A = A;
+      p.b = A * feasible + slack;
+      p.C = C;
+      p.d = C * feasible;
+      ActiveSet cold(n, m, e);
+      RC_ASSERT(warm.solve(p, sw) == QpStatus::Optimal);
+      RC_ASSERT(cold.solve(p, sc) == QpStatus::Optimal);
+      RC_ASSERT(kktResiduals(p, sw).worst() < 1e-9);
+      RC_ASSERT(kktResiduals(p, sc).worst() < 1e-9);
+      RC_ASSERT((sw.x - sc.x).cwiseAbs().maxCoeff() < 1e-7 * (1.0 + sc.x.cwiseAbs().maxCoeff()));
+    }
+  });
+}
+
 // Guards the bounds-only warm start (the retargeter's usual tick): its pruned bounds move the
 // solution incrementally instead of re-solving, and bounds the last solution violates start
 // active (a guess, pruned when wrong); on problems up to condition 1e8, the warm solution must

@@ -189,23 +189,31 @@ class ActiveSetFactors {
     solveLower(W_.col(c).head(nF_));
   }
 
-  /// Gram–Schmidt of W column c against Q's first c columns, twice ("twice is enough").
-  /// Returns false when the column is (numerically) dependent on them.
+  /// Gram–Schmidt of W column c against Q's first c columns. A second pass follows only when
+  /// the first cancelled much of the column (its norm fell below 1/√2 of what it was, the
+  /// criterion of Daniel, Gragg, Kaufman and Stewart): a pass that keeps more of it leaves Q
+  /// orthogonal to round-off, and where it does not, a second pass is all a column needs
+  /// ("twice is enough"). Returns false when the column is (numerically) dependent on them.
   bool orthonormalizeColumn(int c) {
+    auto column = Q_.col(c).head(nF_);
     const double original = W_.col(c).head(nF_).norm();
-    Q_.col(c).head(nF_) = W_.col(c).head(nF_);
+    column = W_.col(c).head(nF_);
     R_.col(c).head(c + 1).setZero();
-    for (int pass = 0; pass < 2; ++pass) {
-      tmp_.head(c).noalias() = Q_.topLeftCorner(nF_, c).transpose() * Q_.col(c).head(nF_);
-      Q_.col(c).head(nF_).noalias() -= Q_.topLeftCorner(nF_, c) * tmp_.head(c);
+    double norm = original;
+    for (int pass = 0; pass < 2 && c > 0; ++pass) {
+      tmp_.head(c).noalias() = Q_.topLeftCorner(nF_, c).transpose() * column;
+      column.noalias() -= Q_.topLeftCorner(nF_, c) * tmp_.head(c);
       R_.col(c).head(c) += tmp_.head(c);
+      const double before = norm;
+      norm = column.norm();
+      if (norm >= kOnePassKeeps * before) break;
     }
-    const double norm = Q_.col(c).head(nF_).norm();
     if (!(norm > options.dependencyTolerance * original) || original == 0.0) return false;
     R_(c, c) = norm;
-    Q_.col(c).head(nF_) /= norm;
+    column /= norm;
     return true;
   }
+  static constexpr double kOnePassKeeps = 0.7071067811865476;  // 1/√2
 
   /// Adds row r (equality r < p_, inequality p_ + j) to the working set if it is independent of
   /// the active rows over the free variables (used at start, where dependent rows are skipped).
