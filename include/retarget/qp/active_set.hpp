@@ -93,8 +93,11 @@ class ActiveSet : private detail::ActiveSetKkt {
     if (!inputsFinite(p)) return fail(p, s, QpStatus::NonFiniteInput);
     for (int i = 0; i < n_; ++i)
       if (p.lower[i] > p.upper[i]) return fail(p, s, QpStatus::InvalidBounds);
+    // The rows' norms by columns of A (column-major), not a strided pass per row.
+    rowValues_.setZero();
+    for (int i = 0; i < n_; ++i) rowValues_.noalias() += p.A.col(i).cwiseAbs2();
     for (int j = 0; j < m_; ++j) {
-      const double norm = p.A.row(j).norm();
+      const double norm = std::sqrt(rowValues_[j]);
       invNorm_[j] = norm > 0.0 ? 1.0 / norm : 0.0;
     }
     maxIterations_ = options.maxIterations > 0 ? options.maxIterations : 10 * (n_ + m_ + p_) + 100;

@@ -65,6 +65,8 @@ class ActiveSetFactors {
     inE_.assign(static_cast<std::size_t>(m_), 0);
     invNorm_.setZero(m_);
     rowValues_.setZero(m_);
+    equalityValues_.setZero(p_);
+    activeValues_.setZero(q);
     invDiagonal_.setZero(n_);
     warmState_.assign(static_cast<std::size_t>(n_), BoundState::Free);
     warmRow_.assign(static_cast<std::size_t>(m_), 0);
@@ -354,8 +356,9 @@ class ActiveSetFactors {
 
   // ---------------------------------------------------------------- QR updates (W = Q R)
   // A bound change adds or deletes one row of W; the thin QR follows by Givens rotations
-  // (6 nF q flops) instead of a rebuild (about 2 nF q² for Gram–Schmidt twice). Each tick's
-  // start() builds the QR afresh, so the updates' round-off does not accumulate across ticks.
+  // (6 nF q flops) instead of a rebuild (about 2 nF q² for Gram–Schmidt with its second passes).
+  // Each tick's start() builds the QR afresh, so the updates' round-off does not accumulate across
+  // ticks.
 
   /// W row k (just written, the last row) joins the QR: with Q's row k zero and e = e_k,
   /// W = [Q e] [R; wᵀ], and q rotations of wᵀ into R's rows (applied to Q's columns and e)
@@ -462,7 +465,8 @@ class ActiveSetFactors {
   int iterations_ = 0, maxIterations_ = 0;
   Eigen::MatrixXd L_, W_, Q_, R_;
   Eigen::VectorXd x_, boundMultipliers_, v_, w_, z_, rho_, tmp_, u_, r_, lambda_, invNorm_;
-  Eigen::VectorXd rowValues_;    // A x, for the most violated row
+  Eigen::VectorXd rowValues_;  // A x, for the most violated row (and the rows' norms)
+  Eigen::VectorXd equalityValues_, activeValues_;  // C x (or μ by rows of C), rows of E · x
   Eigen::VectorXd invDiagonal_;  // 1 / L(j, j): the solves multiply instead of divide
   Eigen::VectorXd rhsA_, rhsC_, baseA_, baseC_, dx_, dl_;  // KKT solves and refinement
   Eigen::VectorXd residual_;

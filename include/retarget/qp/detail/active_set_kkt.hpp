@@ -106,7 +106,8 @@ class ActiveSetKkt : public ActiveSetFactors {
       const int f = freeIdx_[k];
       baseA_[k] = -(p.g[f] + residual_[f]);
     }
-    for (int e = 0; e < q_; ++e) baseC_[e] = rowRhs(p, e) - rowDot(p, e, x_);
+    activeRowValues(p);
+    for (int e = 0; e < q_; ++e) baseC_[e] = rowRhs(p, e) - activeValues_[e];
     rhsA_.head(nF_) = baseA_.head(nF_);
     rhsC_.head(q_) = baseC_.head(q_);
     solveKkt();
@@ -124,8 +125,9 @@ class ActiveSetKkt : public ActiveSetFactors {
         rhsA_[k] = -residual_[freeIdx_[k]];
         worst = std::max(worst, std::abs(rhsA_[k]));
       }
+      activeRowValues(p);
       for (int e = 0; e < q_; ++e) {
-        rhsC_[e] = rowRhs(p, e) - rowDot(p, e, x_);
+        rhsC_[e] = rowRhs(p, e) - activeValues_[e];
         worst = std::max(worst, std::abs(rhsC_[e]));
       }
       if (worst <= floor) {
@@ -145,9 +147,10 @@ class ActiveSetKkt : public ActiveSetFactors {
     double scale = 1.0 + stationarityResidual(p) + p.g.lpNorm<Eigen::Infinity>();
     double worst = 0.0;
     for (int k = 0; k < nF_; ++k) worst = std::max(worst, std::abs(residual_[freeIdx_[k]]));
+    activeRowValues(p);
     for (int e = 0; e < q_; ++e) {
       scale = std::max(scale, 1.0 + std::abs(rowRhs(p, e)));
-      worst = std::max(worst, std::abs(rowRhs(p, e) - rowDot(p, e, x_)));
+      worst = std::max(worst, std::abs(rowRhs(p, e) - activeValues_[e]));
     }
     residualCurrent_ = worst <= 1e-14 * scale;
     return residualCurrent_;
@@ -159,23 +162,38 @@ class ActiveSetKkt : public ActiveSetFactors {
     residual_.noalias() = p.H * x_;
     const double hx = residual_.lpNorm<Eigen::Infinity>();
     residual_ += p.g;
+    // The equality rows' term as one product by columns of C (column-major), the multipliers
+    // scattered to C's rows (a row not in the working set has none); the few active
+    // inequality rows one by one.
+    if (p_ > 0) {
+      equalityValues_.setZero();
+      bool any = false;
+      for (int e = 0; e < q_; ++e)
+        if (rowOf_[e] < p_) {
+          equalityValues_[rowOf_[e]] = lambda_[e];
+          any = true;
+        }
+      if (any) residual_.noalias() += p.C.transpose() * equalityValues_;
+    }
+    for (int e = 0; e < q_; ++e)
+      if (const int r = rowOf_[e]; r >= p_)
+        residual_.noalias() += lambda_[e] * p.A.row(r - p_).transpose();
+    return hx;
+  }
+
+  /// activeValues_[e] = (row e of the working set) · x, the equality rows from one product by
+  /// columns of C, the active inequality rows one by one.
+  void activeRowValues(const QpProblem& p) {
+    if (p_ > 0) equalityValues_.noalias() = p.C * x_;
     for (int e = 0; e < q_; ++e) {
       const int r = rowOf_[e];
-      if (r < p_)
-        residual_.noalias() += lambda_[e] * p.C.row(r).transpose();
-      else
-        residual_.noalias() += lambda_[e] * p.A.row(r - p_).transpose();
+      activeValues_[e] = r < p_ ? equalityValues_[r] : p.A.row(r - p_).dot(x_);
     }
-    return hx;
   }
 
   double rowRhs(const QpProblem& p, int e) const {
     const int r = rowOf_[e];
     return r < p_ ? p.d[r] : p.b[r - p_];
-  }
-  double rowDot(const QpProblem& p, int e, const Eigen::VectorXd& x) const {
-    const int r = rowOf_[e];
-    return r < p_ ? p.C.row(r).dot(x) : p.A.row(r - p_).dot(x);
   }
 
   /// The bound multipliers z_i = −σ_i (H x + g + A_Eᵀ λ)_i of the fixed variables.
