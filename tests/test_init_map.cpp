@@ -191,77 +191,81 @@ TEST_CASE("init-map: per-joint velocity limits count like the draft's one-for-al
   CHECK(largest == 0.0);
 }
 
-TEST_CASE(
-    "init-map: every draft runs a CMU clip unedited, within 1 deg of its hand-written mapping",
-    "[init_map][data]") {
-  // Guards the acceptance on 02_01: each robot's draft read back, resolved against the clip and
-  // retargeted over it: no NaN, within the joint limits, no step not Ok, no frame with crossed
-  // feet or hands; and its mean link error, over the links both map, within 1° of (or below)
-  // the hand-written mapping's on the same clip (measured: iCub +0.66°, every other robot at
-  // or below it).
+TEST_CASE("init-map: every draft runs CMU clips unedited, within 1 deg of its hand-written mapping",
+          "[init_map][data]") {
+  // Guards the acceptance on two clips: 02_01 (a walk from a rest pose with the legs spread)
+  // and 16_36_daz (a T-pose rest, then elbows bent past NAO's 88.5° of flexion on most frames,
+  // where the upper arm's weight decides what gives way). Each robot's draft read back,
+  // resolved against the clip and retargeted over it: no NaN, within the joint limits, no step
+  // not Ok, no frame with crossed feet or hands; and its mean link error, over the links both
+  // map, within 1° of (or below) the hand-written mapping's on the same clip (measured: iCub
+  // +0.66° and +0.96°, NAO −10.7° and +0.40°, every other robot within +0.05°; NAO's draft with
+  // its upper arm at full weight gave +1.21° on 16_36_daz).
   if (!test::haveSharedData()) {
     WARN("../shared/data is absent: no third-party robots to draft");
     return;
   }
-  const Motion motion = readBvh((test::sharedData() / "motions/bvh/02_01.bvh").string());
-  for (const Robot& r : sharedRobots()) {
-    CAPTURE(r.file);
-    const Model model = load(r);
-    // Mean error per human segment over the clip, from one mapping.
-    const auto run = [&](const MappingFile& file, bool checks) {
-      std::vector<std::string> warnings;
-      const LinkMap map = resolveMapping(file, model, motion, nullptr, &warnings);
-      std::vector<SoleRectangle> soles;
-      for (const MappingFile::Foot& foot : file.feet)
-        soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
-      MotionQuality quality(
-          model,
-          QualitySetup::from(model, map, soles, enforcedVelocityLimits(model, file).limits()));
-      long outside = 0, nonFinite = 0;
-      const RetargetingSummary summary = retargetMotion<LogMap>(
-          model, file, map, motion, 0.0,
-          [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
-            quality.add(f.time, base, s, f);
-            nonFinite += !s.allFinite() || !base.p.allFinite() || !base.R.allFinite();
-            for (int i = 0; i < model.variableCount(); ++i)
-              outside +=
-                  s[i] < model.variable(i).limits.lower || s[i] > model.variable(i).limits.upper;
-          });
-      if (checks) {
-        CHECK(warnings.empty());
-        CHECK(summary.frames == long(motion.frames.size()));
-        CHECK(summary.notOk == 0);
-        CHECK(nonFinite == 0);
-        CHECK(outside == 0);
-        CHECK(quality.clip().feetCrossed == 0);
-        CHECK(quality.clip().handsCrossed == 0);
-      }
-      // The written postures' joint speeds, measured against the limit the run enforced (a
-      // draft's joint_velocity_limit replaces the human models' 1 rad/s placeholders), count
-      // the frames the summary counts from the constraint.
-      CHECK(quality.clip().velocityExceeded == summary.velocityExceeded);
-      std::map<std::string, double> perSegment;
-      for (std::size_t i = 0; i < map.links.size(); ++i)
-        perSegment[map.segments[std::size_t(map.links[i].segment)]] = summary.meanError(int(i));
-      return perSegment;
-    };
-    const auto drafted = run(draftFile(model), true);
-    const auto written =
-        run(loadMapping((test::sourceDir() / "configs" / r.config).string()), false);
-    double draftSum = 0, handSum = 0;
-    int common = 0;
-    for (const auto& [segment, error] : drafted)
-      if (written.count(segment)) {
-        draftSum += error;
-        handSum += written.at(segment);
-        ++common;
-      }
-    REQUIRE(common > 0);
-    const double draft = draftSum / common * 180 / kPi, hand = handSum / common * 180 / kPi;
-    std::printf("02_01 onto %s: draft %.3f deg, hand-written %.3f deg over %d links\n",
-                model.name().c_str(), draft, hand, common);
-    CHECK(draft <= hand + 1.0);
-  }
+  for (const char* clip : {"02_01", "16_36_daz"})
+    for (const Robot& r : sharedRobots()) {
+      CAPTURE(clip, r.file);
+      const Motion motion =
+          readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
+      const Model model = load(r);
+      // Mean error per human segment over the clip, from one mapping.
+      const auto run = [&](const MappingFile& file, bool checks) {
+        std::vector<std::string> warnings;
+        const LinkMap map = resolveMapping(file, model, motion, nullptr, &warnings);
+        std::vector<SoleRectangle> soles;
+        for (const MappingFile::Foot& foot : file.feet)
+          soles.push_back({model.frameIndex(foot.frame), foot.length, foot.width, foot.offset});
+        MotionQuality quality(
+            model,
+            QualitySetup::from(model, map, soles, enforcedVelocityLimits(model, file).limits()));
+        long outside = 0, nonFinite = 0;
+        const RetargetingSummary summary = retargetMotion<LogMap>(
+            model, file, map, motion, 0.0,
+            [&](const HumanFrame& f, const Pose& base, const Eigen::VectorXd& s) {
+              quality.add(f.time, base, s, f);
+              nonFinite += !s.allFinite() || !base.p.allFinite() || !base.R.allFinite();
+              for (int i = 0; i < model.variableCount(); ++i)
+                outside +=
+                    s[i] < model.variable(i).limits.lower || s[i] > model.variable(i).limits.upper;
+            });
+        if (checks) {
+          CHECK(warnings.empty());
+          CHECK(summary.frames == long(motion.frames.size()));
+          CHECK(summary.notOk == 0);
+          CHECK(nonFinite == 0);
+          CHECK(outside == 0);
+          CHECK(quality.clip().feetCrossed == 0);
+          CHECK(quality.clip().handsCrossed == 0);
+        }
+        // The written postures' joint speeds, measured against the limit the run enforced (a
+        // draft's joint_velocity_limit replaces the human models' 1 rad/s placeholders), count
+        // the frames the summary counts from the constraint.
+        CHECK(quality.clip().velocityExceeded == summary.velocityExceeded);
+        std::map<std::string, double> perSegment;
+        for (std::size_t i = 0; i < map.links.size(); ++i)
+          perSegment[map.segments[std::size_t(map.links[i].segment)]] = summary.meanError(int(i));
+        return perSegment;
+      };
+      const auto drafted = run(draftFile(model), true);
+      const auto written =
+          run(loadMapping((test::sourceDir() / "configs" / r.config).string()), false);
+      double draftSum = 0, handSum = 0;
+      int common = 0;
+      for (const auto& [segment, error] : drafted)
+        if (written.count(segment)) {
+          draftSum += error;
+          handSum += written.at(segment);
+          ++common;
+        }
+      REQUIRE(common > 0);
+      const double draft = draftSum / common * 180 / kPi, hand = handSum / common * 180 / kPi;
+      std::printf("%s onto %s: draft %.3f deg, hand-written %.3f deg over %d links\n", clip,
+                  model.name().c_str(), draft, hand, common);
+      CHECK(draft <= hand + 1.0);
+    }
 }
 
 namespace {

@@ -22,6 +22,7 @@ namespace retarget {
 struct MappingDraft {
   struct Link {
     std::string human, robot, note;
+    double weight = 1.0;  // the mapping's `weight`, written when not 1
   };
   struct Foot {
     std::string side, frame;
@@ -45,6 +46,16 @@ struct MappingDraft {
 /// rad/s: the velocity limit given to joints whose model has none or a placeholder.
 inline constexpr double kDraftVelocity = 12.0;
 
+/// The weight of an upper arm (or leg) twisted by a joint at the elbow (NAO's elbow yaw). That
+/// joint gives the upper arm its twist and the bent forearm its aim, so where the two cannot both
+/// be met (NAO's elbow stops at 88.5° of flexion, a person's goes past 140°) the upper arm's twist,
+/// at full weight, holds the forearm and the hand back. At half weight the forearm and the hand
+/// follow and the upper arm takes the difference: on NAO's 16_36_daz, upper arm +7.5°, forearm
+/// −7.3°, hand −5.7° (mean −0.82°), and lower or within 0.35° on the other shared clips but 05_06,
+/// a clip of jumps that no robot follows (+3.0°, where its legs land in another basin); 0.3 to 0.6
+/// measure alike.
+inline constexpr double kUpperArmTwistedAtElbowWeight = 0.5;
+
 namespace detail {
 
 /// A model's velocity limit that cannot be the joint's: absent, or beyond 100 rad/s.
@@ -66,8 +77,9 @@ inline MappingDraft draftMapping(const Model& model) {
   const RobotLayout layout = findRobotLayout(model);
   d.forward = layout.limbs.forward;
   d.forwardFromKnees = layout.limbs.forwardFromKnees;
-  const auto add = [&](const std::string& human, int body, const std::string& note) {
-    if (body >= 0) d.links.push_back({human, detail::bodyLink(model, body), note});
+  const auto add = [&](const std::string& human, int body, const std::string& note,
+                       double weight = 1.0) {
+    if (body >= 0) d.links.push_back({human, detail::bodyLink(model, body), note, weight});
   };
   // The trunk: the pelvis is the body the legs hang from; the chest the one the arms hang from.
   const bool legs = layout.pelvis >= 0;
@@ -116,11 +128,15 @@ inline MappingDraft draftMapping(const Model& model) {
     }
     const std::string hinge = model.body(chain->hinge).joint;
     const bool arm = chain->limb == Limb::LeftArm || chain->limb == Limb::RightArm;
-    add(names[0], chain->upper,
-        chain->upperTwist >= 0
-            ? "after '" + model.body(chain->upperTwist).joint + "', the only joint that twists it"
-            : std::string("the body the ") + (arm ? "elbow" : "knee") + " '" + hinge +
-                  "' hangs from");
+    if (chain->upperTwist >= 0)
+      add(names[0], chain->upper,
+          "after '" + model.body(chain->upperTwist).joint +
+              "', the only joint that twists it; at half weight, as that joint also aims the " +
+              (arm ? "forearm" : "lower leg"),
+          kUpperArmTwistedAtElbowWeight);
+    else
+      add(names[0], chain->upper,
+          std::string("the body the ") + (arm ? "elbow" : "knee") + " '" + hinge + "' hangs from");
     add(names[1], chain->lower,
         chain->lowerAfterHinge
             ? "the last body above the wrist's joints, moved by '" +
@@ -231,7 +247,8 @@ inline void writeMappingDraft(std::ostream& out, const Model& model, const Mappi
         << "}   # " << d.base->note << "\n";
   out << "links:\n";
   for (const MappingDraft::Link& l : d.links)
-    out << "  - {human: " << l.human << ", robot: " << detail::yamlName(l.robot) << "}   # "
+    out << "  - {human: " << l.human << ", robot: " << detail::yamlName(l.robot)
+        << (l.weight != 1.0 ? ", weight: " + detail::draftNumber(l.weight) : "") << "}   # "
         << l.note << "\n";
   // The calibration poses, the one nearer the robot's zero posture first.
   const bool nFirst = d.npose.joints.lpNorm<1>() <= d.tpose.joints.lpNorm<1>();
