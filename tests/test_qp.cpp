@@ -257,6 +257,71 @@ TEST_CASE("ActiveSet: tree-patterned problems with rows on a branch, warm and co
   });
 }
 
+TEST_CASE("ActiveSet: nearly dependent rows keep the range-space basis orthonormal", "[qp]") {
+  // Guards Gram–Schmidt's second pass. Two held feet's rows are nearly dependent while the
+  // knees are nearly straight (a column of W then keeps 1e-3 to 1e-7 of its norm against the
+  // others); one pass leaves Q far from orthogonal there, which the equality solve's iterative
+  // refinement hides from the KKT residual. Rows here: k random, then k that are combinations
+  // of them plus a part of relative size δ, as equalities, with random inequalities; cold and
+  // warm over drifting ticks. Measured: |QᵀQ − I| at most 2.0e-15 over 700 cases; with one
+  // pass always, up to 9e-11, 2.4e-7 and 4.3e-4 at δ = 1e-3, 1e-5 and 1e-7, above 1e-13 on
+  // most cases.
+  rc::prop("nearly dependent equality rows", [] {
+    auto rng = rngFromRapidCheck();
+    test::QpShape shape;
+    shape.n = 12 + int(uniformUnit(rng) * 30);
+    shape.inequalities = int(uniformUnit(rng) * 10);
+    const int k = 1 + int(uniformUnit(rng) * 4);
+    shape.equalities = 2 * k;
+    const double conditions[] = {1.0, 1e2, 1e4};
+    shape.condition = conditions[int(uniformUnit(rng) * 3)];
+    const double deltas[] = {1e-3, 1e-5, 1e-7};
+    const double delta = deltas[int(uniformUnit(rng) * 3)];
+    QpProblem p = test::randomQp(shape, rng);
+    // The feasible point the rows were built around: the equality rows' right sides are kept
+    // consistent by solving for them at a point that satisfies the bounds.
+    const Eigen::VectorXd inside = (p.lower.cwiseMax(-1e3) + p.upper.cwiseMin(1e3)) / 2;
+    for (int r = 0; r < k; ++r) {
+      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(shape.n);
+      for (int j = 0; j < k; ++j) row += uniformIn(rng, -1.0, 1.0) * p.C.row(j);
+      for (int i = 0; i < shape.n; ++i) row[i] += delta * row.norm() * uniformIn(rng, -1.0, 1.0);
+      p.C.row(k + r) = row;
+    }
+    p.d = p.C * inside;
+    for (int j = 0; j < shape.inequalities; ++j)
+      p.b[j] = p.A.row(j).dot(inside) + uniformIn(rng, 0.0, 0.5);
+    // KKT, with the stationarity residual measured against the size of the rows' terms in it:
+    // nearly dependent rows take multipliers of order 1/δ, and the residual's round-off with
+    // them (measured: at most 4.6e-14 over 4500 cases, the primal residual of δ = 1e-3).
+    const auto settled = [&](const QpSolution& s) {
+      Kkt k = kktResiduals(p, s);
+      const double scale =
+          1.0 + p.g.cwiseAbs().maxCoeff() + p.H.cwiseAbs().maxCoeff() * s.x.cwiseAbs().maxCoeff();
+      Eigen::VectorXd terms = p.C.cwiseAbs().transpose() * s.equalityMultipliers.cwiseAbs();
+      if (shape.inequalities > 0)
+        terms += p.A.cwiseAbs().transpose() * s.inequalityMultipliers.cwiseAbs();
+      k.stationarity *= scale / (scale + terms.maxCoeff());
+      return k.worst();
+    };
+    ActiveSet warm(shape.n, shape.inequalities, shape.equalities);
+    QpSolution sw(shape.n, shape.inequalities, shape.equalities),
+        sc(shape.n, shape.inequalities, shape.equalities);
+    for (int tick = 0; tick < 3; ++tick) {
+      if (tick > 0)
+        for (int i = 0; i < shape.n; ++i) p.g[i] += 0.1 * uniformIn(rng, -1.0, 1.0);
+      ActiveSet cold(shape.n, shape.inequalities, shape.equalities);
+      RC_ASSERT(cold.solve(p, sc) == QpStatus::Optimal);
+      RC_ASSERT(warm.solve(p, sw) == QpStatus::Optimal);
+      RC_LOG() << "delta=" << delta << " loss cold " << cold.basisOrthogonalityLoss() << " warm "
+               << warm.basisOrthogonalityLoss();
+      RC_ASSERT(cold.basisOrthogonalityLoss() < 1e-14);
+      RC_ASSERT(warm.basisOrthogonalityLoss() < 1e-14);
+      RC_ASSERT(settled(sc) < 2e-13);
+      RC_ASSERT(settled(sw) < 2e-13);
+    }
+  });
+}
+
 // Guards the bounds-only warm start (the retargeter's usual tick): its pruned bounds move the
 // solution incrementally instead of re-solving, and bounds the last solution violates start
 // active (a guess, pruned when wrong); on problems up to condition 1e8, the warm solution must

@@ -68,6 +68,21 @@ class ActiveSet : private detail::ActiveSetKkt {
   /// Constraints of the warm working set dropped (by factor updates) in the last solve.
   int prunes() const { return prunes_; }
 
+  /// How far the last solve's range-space basis is from orthonormal: max |QᵀQ − I| over its
+  /// active rows (W = Q R on the free variables). Round-off (about 1e-15) while Gram–Schmidt
+  /// and the updates keep Q orthogonal; the equality solve's error grows with it, which
+  /// iterative refinement then hides from the KKT residual. A check for tests (nF q²), not
+  /// part of a solve.
+  double basisOrthogonalityLoss() const {
+    double worst = 0.0;
+    for (int a = 0; a < q_; ++a)
+      for (int b = 0; b <= a; ++b) {
+        const double dot = Q_.col(a).head(nF_).dot(Q_.col(b).head(nF_));
+        worst = std::max(worst, std::abs(dot - (a == b ? 1.0 : 0.0)));
+      }
+    return worst;
+  }
+
   QpStatus solve(const QpProblem& problem, QpSolution& solution) noexcept {
     const QpStatus status = solveImpl(problem, solution);
     solution.status = status;
@@ -93,13 +108,9 @@ class ActiveSet : private detail::ActiveSetKkt {
     if (!inputsFinite(p)) return fail(p, s, QpStatus::NonFiniteInput);
     for (int i = 0; i < n_; ++i)
       if (p.lower[i] > p.upper[i]) return fail(p, s, QpStatus::InvalidBounds);
-    // The rows' norms by columns of A (column-major), not a strided pass per row.
-    rowValues_.setZero();
-    for (int i = 0; i < n_; ++i) rowValues_.noalias() += p.A.col(i).cwiseAbs2();
-    for (int j = 0; j < m_; ++j) {
-      const double norm = std::sqrt(rowValues_[j]);
-      invNorm_[j] = norm > 0.0 ? 1.0 / norm : 0.0;
-    }
+    // The rows' norms scale a violation (the most violated row): formed for a row the first
+    // time it is violated (rowInverseNorm), as most ticks violate none.
+    invNorm_.setConstant(-1.0);
     maxIterations_ = options.maxIterations > 0 ? options.maxIterations : 10 * (n_ + m_ + p_) + 100;
 
     bool started = false;
@@ -252,9 +263,9 @@ class ActiveSet : private detail::ActiveSetKkt {
         for (int j = 0; j < m_; ++j) {
           if (inE_[j]) continue;
           const double violation = rowValues_[j] - p.b[j];
-          const double scaled = violation * invNorm_[j];
-          if (violation > options.feasibilityTolerance * (1.0 + std::abs(p.b[j])) &&
-              scaled > worst) {
+          if (!(violation > options.feasibilityTolerance * (1.0 + std::abs(p.b[j])))) continue;
+          const double scaled = violation * rowInverseNorm(p, j);
+          if (scaled > worst) {
             worst = scaled;
             candidate = n_ + j;
             sigma = 1.0;
@@ -284,6 +295,17 @@ class ActiveSet : private detail::ActiveSetKkt {
       if (step == StepResult::IterationLimit) return QpStatus::IterationLimit;
       if (step == StepResult::NotPositiveDefinite) return QpStatus::NotPositiveDefinite;
     }
+  }
+
+  /// 1 / ‖row j of A‖ (0 for a zero row), formed once per solve.
+  double rowInverseNorm(const QpProblem& p, int j) {
+    if (invNorm_[j] < 0.0) {
+      double sum = 0.0;
+      for (int i = 0; i < n_; ++i) sum += p.A(j, i) * p.A(j, i);
+      const double norm = std::sqrt(sum);
+      invNorm_[j] = norm > 0.0 ? 1.0 / norm : 0.0;
+    }
+    return invNorm_[j];
   }
 
   bool equalitiesHold(const QpProblem& p) const {

@@ -464,8 +464,9 @@ class ActiveSetFactors {
   int nF_ = 0, q_ = 0;
   int iterations_ = 0, maxIterations_ = 0;
   Eigen::MatrixXd L_, W_, Q_, R_;
-  Eigen::VectorXd x_, boundMultipliers_, v_, w_, z_, rho_, tmp_, u_, r_, lambda_, invNorm_;
-  Eigen::VectorXd rowValues_;  // A x, for the most violated row (and the rows' norms)
+  Eigen::VectorXd x_, boundMultipliers_, v_, w_, z_, rho_, tmp_, u_, r_, lambda_;
+  Eigen::VectorXd invNorm_;    // 1 / ‖row j of A‖, −1 until a solve forms it (rowInverseNorm)
+  Eigen::VectorXd rowValues_;  // A x, for the most violated row
   Eigen::VectorXd equalityValues_, activeValues_;  // C x (or μ by rows of C), rows of E · x
   Eigen::VectorXd invDiagonal_;  // 1 / L(j, j): the solves multiply instead of divide
   Eigen::VectorXd rhsA_, rhsC_, baseA_, baseC_, dx_, dl_;  // KKT solves and refinement

@@ -167,13 +167,9 @@ class ActiveSetKkt : public ActiveSetFactors {
     // inequality rows one by one.
     if (p_ > 0) {
       equalityValues_.setZero();
-      bool any = false;
       for (int e = 0; e < q_; ++e)
-        if (rowOf_[e] < p_) {
-          equalityValues_[rowOf_[e]] = lambda_[e];
-          any = true;
-        }
-      if (any) residual_.noalias() += p.C.transpose() * equalityValues_;
+        if (rowOf_[e] < p_) equalityValues_[rowOf_[e]] = lambda_[e];
+      residual_.noalias() += p.C.transpose() * equalityValues_;
     }
     for (int e = 0; e < q_; ++e)
       if (const int r = rowOf_[e]; r >= p_)
