@@ -205,11 +205,11 @@ TEST_CASE("init-map: every draft runs CMU clips unedited, within 1 deg of its ha
     WARN("../shared/data is absent: no third-party robots to draft");
     return;
   }
-  for (const char* clip : {"02_01", "16_36_daz"})
+  for (const char* clip : {"02_01", "16_36_daz"}) {
+    const Motion motion =
+        readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
     for (const Robot& r : sharedRobots()) {
       CAPTURE(clip, r.file);
-      const Motion motion =
-          readBvh((test::sharedData() / "motions/bvh" / (std::string(clip) + ".bvh")).string());
       const Model model = load(r);
       // Mean error per human segment over the clip, from one mapping.
       const auto run = [&](const MappingFile& file, bool checks) {
@@ -266,6 +266,7 @@ TEST_CASE("init-map: every draft runs CMU clips unedited, within 1 deg of its ha
                   model.name().c_str(), draft, hand, common);
       CHECK(draft <= hand + 1.0);
     }
+  }
 }
 
 namespace {
